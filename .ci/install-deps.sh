@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs the Debian (bookworm) packages RoboForge Bench builds with. Run as root.
+set -euo pipefail
+packages=(
+  build-essential cmake ninja-build ccache clang libclang-rt-14-dev pkg-config
+  libbullet-dev libbullet-extras-dev libeigen3-dev liburdfdom-dev libassimp-dev libtinyxml2-dev
+  libmujoco-dev libmujoco-samples
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
+  libspdlog-dev libfmt-dev libzip-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi

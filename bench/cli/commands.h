@@ -1,0 +1,16 @@
+// The `rfb` CLI: each area adds its subcommands to the app in its own cmd_*.cpp file.
+//
+// Exit codes: 0 ok; 1 a check failed or an internal error; 2 bad input (rfb::InputError or a
+// command-line error). A handler reports a failed check by calling SetExitCode(1).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace rfb::cli {
+
+void SetExitCode(int code);
+int ExitCode();
+
+void AddModelCommands(CLI::App& app);  // rfb model info|check
+
+}  // namespace rfb::cli

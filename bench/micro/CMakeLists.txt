@@ -1,0 +1,11 @@
+# One Google Benchmark binary per source file: bench_<name>.
+find_package(benchmark REQUIRED)
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src IN LISTS bench_sources)
+  get_filename_component(stem ${src} NAME_WE)
+  add_executable(bench_${stem} ${src})
+  target_link_libraries(bench_${stem} PRIVATE rfb_sim rfb_motion rfb_metrics benchmark::benchmark rfb_warnings)
+  if(RFB_WITH_MUJOCO)
+    target_link_libraries(bench_${stem} PRIVATE rfb_sim_mujoco)
+  endif()
+endforeach()

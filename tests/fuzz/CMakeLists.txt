@@ -1,0 +1,10 @@
+# libFuzzer targets: fuzz_<name> from each fuzz_<name>.cpp (build with the `fuzz` preset).
+file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+add_custom_target(fuzz_targets)
+foreach(src IN LISTS fuzz_sources)
+  get_filename_component(stem ${src} NAME_WE)
+  add_executable(${stem} ${src})
+  target_link_libraries(${stem} PRIVATE rfb_sim rfb_motion)
+  target_link_options(${stem} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(fuzz_targets ${stem})
+endforeach()

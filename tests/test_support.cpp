@@ -1,0 +1,47 @@
+#include "tests/test_support.h"
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sys/wait.h>
+
+namespace rfb::test {
+
+std::string SourcePath(const std::string& relative) { return std::string(RFB_SOURCE_DIR) + "/" + relative; }
+
+std::optional<std::string> ExternalPath(const std::string& relative) {
+  const char* root = std::getenv("RFB_EXTERNAL_DATA");
+  if (root == nullptr || *root == '\0') return std::nullopt;
+  std::filesystem::path p = std::filesystem::path(root) / relative;
+  if (!std::filesystem::exists(p)) return std::nullopt;
+  return std::filesystem::absolute(p).string();
+}
+
+std::string TempDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "misc";
+  for (char& c : name)
+    if (c == '/') c = '_';
+  std::filesystem::path dir = std::filesystem::path(RFB_BINARY_DIR) / "test_tmp" / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+CliResult RunCli(const std::string& args) {
+  const char* cli = std::getenv("RFB_CLI");
+  std::string binary = cli ? cli : std::string(RFB_BINARY_DIR) + "/bin/rfb";
+  std::string command = binary + " " + args + " 2>&1";
+  CliResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+}  // namespace rfb::test

@@ -1,0 +1,34 @@
+// Helpers shared by the test binaries.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <string>
+
+namespace rfb::test {
+
+// Root of the project's source tree (for data/ and tests/data/ files).
+std::string SourcePath(const std::string& relative);
+
+// A file under $RFB_EXTERNAL_DATA (e.g. ../shared); std::nullopt when the variable is unset
+// or the file is missing. Tests use RFB_REQUIRE_EXTERNAL to skip cleanly in that case.
+std::optional<std::string> ExternalPath(const std::string& relative);
+
+// A fresh empty directory under the build tree, unique per test.
+std::string TempDir();
+
+// Result of running the rfb CLI.
+struct CliResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+// Runs `rfb <args>` (the binary built beside the tests) through the shell.
+CliResult RunCli(const std::string& args);
+
+}  // namespace rfb::test
+
+#define RFB_REQUIRE_EXTERNAL(var, relative)                                           \
+  auto var##_opt = ::rfb::test::ExternalPath(relative);                               \
+  if (!var##_opt) GTEST_SKIP() << "RFB_EXTERNAL_DATA not set or lacks " << relative; \
+  const std::string var = *var##_opt
