@@ -16,7 +16,7 @@ if(RFB_BUILD_TESTS)
     add_dependencies(${name} rfb)
   endfunction()
 
-  set(sim_deps rfb_sim)
+  set(sim_deps rfb_sim rfb_engines)
   if(RFB_WITH_MUJOCO)
     list(APPEND sim_deps rfb_sim_mujoco)
   endif()
