@@ -8,8 +8,9 @@ if(RFB_WITH_MUJOCO)
 endif()
 
 # rfb_engines: the Simulator interface, the Bullet backend, shared PD actuation and episode terms.
-rfb_library(rfb_engines DIRS bullet control env DEPS rfb_sim PkgConfig::BULLET)
+set(engine_deps rfb_sim PkgConfig::BULLET)
 if(RFB_WITH_MUJOCO)
-  target_link_libraries(rfb_engines PUBLIC rfb_sim_mujoco)
-  target_compile_definitions(rfb_engines PUBLIC RFB_WITH_MUJOCO=1)
+  list(APPEND engine_deps rfb_sim_mujoco)
+  add_compile_definitions(RFB_WITH_MUJOCO=1)
 endif()
+rfb_library(rfb_engines DIRS bullet control env DEPS ${engine_deps})
