@@ -11,6 +11,7 @@ ctest --preset ci
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz --target fuzz_targets
 seconds=${RFB_FUZZ_SECONDS:-60}
+shopt -s nullglob
 for target in build/fuzz/bin/fuzz_*; do
   name=$(basename "$target")
   corpus=build/fuzz/corpus/$name
