@@ -77,6 +77,13 @@ struct Joint {
   double frictionloss = 0.0;          // Coulomb friction, N m
   double stiffness = 0.0;             // passive spring, N m/rad
   double springref = 0.0;             // spring rest position
+  double margin = 0.0;                // limit activation distance, rad or m (MuJoCo margin)
+  // Constraint softness of the joint limit and of frictionloss (MuJoCo solref/solimp;
+  // defaults are MuJoCo's).
+  double solref_limit[2] = {0.02, 1.0};
+  double solimp_limit[5] = {0.9, 0.95, 0.001, 0.5, 2.0};
+  double solref_friction[2] = {0.02, 1.0};
+  double solimp_friction[5] = {0.9, 0.95, 0.001, 0.5, 2.0};
   // Actuator force limit at this joint (MuJoCo 3 actuatorfrcrange), N m or N.
   bool actuator_force_limited = false;
   double actuator_force_range[2] = {0.0, 0.0};
@@ -92,10 +99,15 @@ struct Mesh {
   std::string name;
   std::string file;                   // resolved absolute or working-directory-relative path
   Vec3 scale = Vec3::Ones();
-  // Vertices after scaling, in the mesh file's own frame (MuJoCo recentres meshes on their
-  // volume centroid and principal axes when compiling; see sim/mesh for that transform).
+  // Vertices after scaling, expressed in the mesh's own inertial frame: MuJoCo recentres a mesh
+  // on its centroid and rotates it onto its principal axes when compiling (sim/mesh/mesh.h), and
+  // moves every geom that uses it by that frame, so Geom::pos/quat of a mesh geom already include
+  // it. `frame_pos`/`frame_quat` is that frame in the (scaled) file frame: a geom's pose as the
+  // file wrote it is Geom pose * inverse(frame).
   std::vector<Eigen::Vector3f> vertices;
   std::vector<Eigen::Vector3i> faces;
+  Vec3 frame_pos = Vec3::Zero();
+  Quat frame_quat = Quat::Identity();
   SourceLocation source;
 };
 
@@ -117,6 +129,11 @@ struct Geom {
   double density = 1000.0;            // kg/m^3, used only when mass comes from geometry
   std::optional<double> mass;         // explicit geom mass, overrides density
   double margin = 0.0;
+  double gap = 0.0;                   // contacts within margin - gap are not active (MuJoCo gap)
+  // Contact softness and mixing (MuJoCo solref, solimp, solmix; defaults are MuJoCo's).
+  double solref[2] = {0.02, 1.0};
+  double solimp[5] = {0.9, 0.95, 0.001, 0.5, 2.0};
+  double solmix = 1.0;
   int group = 0;
   Eigen::Vector4d rgba{0.5, 0.5, 0.5, 1.0};
   SourceLocation source;
@@ -155,11 +172,22 @@ struct Keyframe {
   VecX ctrl;                          // size nu
 };
 
+enum class FrictionCone { kPyramidal, kElliptic };
+
 struct Options {
   double timestep = 0.002;            // s
   Vec3 gravity{0.0, 0.0, -9.81};      // m/s^2
   Integrator integrator = Integrator::kEuler;
   int iterations = 100;               // solver iterations (informative for the backends)
+  FrictionCone cone = FrictionCone::kPyramidal;  // MuJoCo option cone
+  double impratio = 1.0;              // frictional-to-normal impedance ratio (MuJoCo impratio)
+};
+
+// A pair of bodies whose geoms never collide with each other (MuJoCo <contact><exclude>).
+struct ContactExclude {
+  int body1 = -1;                     // indices into RobotModel::bodies
+  int body2 = -1;
+  SourceLocation source;
 };
 
 // Warnings collected while importing: things not understood that do not change the physics.
@@ -179,6 +207,7 @@ struct RobotModel {
   std::vector<Mesh> meshes;
   std::vector<Actuator> actuators;
   std::vector<Keyframe> keyframes;
+  std::vector<ContactExclude> contact_excludes;
   std::vector<ImportWarning> warnings;
 
   int nq() const;                     // sum of joint qpos sizes
