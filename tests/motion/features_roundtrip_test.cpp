@@ -6,6 +6,7 @@
 
 #include "methods/motion/features.h"
 #include "sim/util/error.h"
+#include "tests/motion/features_test_clips.h"
 
 namespace rfb::motion {
 namespace {
@@ -14,30 +15,7 @@ using Vec3 = Eigen::Vector3d;
 
 Vec3 At(const JointPositions& joints, int frame, int joint) { return joints.row(frame).segment<3>(3 * joint).transpose(); }
 
-// A synthetic clip made by forward kinematics on `skeleton`: every bone swings about a local
-// axis with its own phase, the root heading turns by `total_turn_rad` over the clip and the root
-// travels along that heading at `speed_m_per_frame` while bobbing up and down.
-JointPositions SyntheticClip(const SkeletonSpec& skeleton, const std::vector<double>& lengths, int frames, double total_turn_rad,
-                             double speed_m_per_frame, double swing_rad) {
-  JointPositions joints(frames, 3 * skeleton.num_joints);
-  Vec3 root(1.5, 0.95, -2.0);
-  for (int t = 0; t < frames; ++t) {
-    const double yaw = 0.4 + total_turn_rad * t / (frames - 1);
-    const Eigen::Quaterniond heading(Eigen::AngleAxisd(yaw, Vec3::UnitY()));
-    root += heading * Vec3(0, 0, speed_m_per_frame);
-    const Vec3 root_now = root + Vec3(0, 0.03 * std::sin(0.3 * t), 0);
-    std::vector<Eigen::Quaterniond> global(skeleton.num_joints, heading);
-    joints.row(t).segment<3>(0) = root_now.transpose();
-    for (int j = 1; j < skeleton.num_joints; ++j) {
-      const int parent = skeleton.parents[j];
-      const Vec3 axis = Vec3(std::sin(1.3 * j), std::cos(0.7 * j), 0.5).normalized();
-      const Eigen::Quaterniond local(Eigen::AngleAxisd(swing_rad * std::sin(0.21 * t + j), axis));
-      global[j] = global[parent] * local;
-      joints.row(t).segment<3>(3 * j) = (At(joints, t, parent) + global[j] * (lengths[j] * skeleton.raw_offsets[j])).transpose();
-    }
-  }
-  return joints;
-}
+using test_clips::SyntheticClip;
 
 TEST(FeaturesRoundTrip, SyntheticHumanML3DClipTurningPastHalfATurn) {
   const SkeletonSpec& skeleton = HumanML3DSkeleton();
@@ -104,13 +82,7 @@ TEST(FeaturesRoundTrip, KitVariantHas251ColumnsAndRoundTrips) {
 
 // A rigid pose gliding along +Z at constant speed: every block has a closed-form value.
 JointPositions GlidingRestPose(int frames, double speed_m_per_frame) {
-  const auto rest = RestPose(HumanML3DSkeleton());
-  JointPositions joints(frames, rest.size());
-  for (int t = 0; t < frames; ++t) {
-    joints.row(t) = rest;
-    for (int j = 0; j < kNumJoints; ++j) joints(t, 3 * j + 2) += speed_m_per_frame * t;
-  }
-  return joints;
+  return test_clips::MovedRestPose(frames, [&](int t) { return Vec3(0, 0, speed_m_per_frame * t); });
 }
 
 TEST(FeaturesKnownAnswers, GlidingRestPose) {
