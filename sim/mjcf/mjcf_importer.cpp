@@ -231,6 +231,7 @@ class Importer {
     double dampratio;
   };
   std::vector<PendingDampratio> dampratios_;
+  bool may_reference_bodies_ = false;  // cameras, lights, sensors, excludes, actuators, skins
 };
 
 // ------------------------------------------------------------------------------- small helpers
@@ -301,12 +302,22 @@ RobotModel Importer::Run() {
   std::vector<const XMLElement*> worlds = Sections("worldbody");
   for (const XMLElement* e : worlds) Attrs(e).Finish();
   if (!worlds.empty()) ReadBody(worlds, -1, 0, FrameOffset{});
-  if (compiler_.fusestatic) FuseStaticBodies();
 
   for (const XMLElement* e : Sections("contact")) ReadContact(e);
   for (const XMLElement* e : Sections("equality")) RejectSection(e, "equality constraints");
   for (const XMLElement* e : Sections("tendon")) RejectSection(e, "tendons");
   for (const XMLElement* e : Sections("actuator")) ReadActuators(e);
+  for (const XMLElement* e : Sections("sensor")) may_reference_bodies_ |= e->FirstChildElement() != nullptr;
+  if (compiler_.fusestatic) {
+    // MuJoCo 2.2.2 fuses only models with no element that could name a body.
+    if (may_reference_bodies_) {
+      model_.warnings.push_back({files_.Where(files_.root()),
+                                 "fusestatic not applied: the model has cameras, lights, sensors, contact "
+                                 "excludes or actuators (MuJoCo 2.2.2 skips fusing such models)"});
+    } else {
+      FuseStaticBodies();
+    }
+  }
 
   // Total mass override (after bounds, as in MuJoCo).
   if (compiler_.settotalmass > 0) {
@@ -370,8 +381,11 @@ void Importer::ReadCompiler(const XMLElement* e) {
     compiler_.inertiafromgeom = static_cast<InertiaFromGeom>(ifg);
   double range[2];
   if (a.Numbers("inertiagrouprange", range, 2)) {
-    compiler_.inertiagrouprange[0] = static_cast<int>(range[0]);
-    compiler_.inertiagrouprange[1] = static_cast<int>(range[1]);
+    for (int i = 0; i < 2; ++i) {
+      if (range[i] != std::floor(range[i]) || std::abs(range[i]) > 1e6)
+        a.Fail("attribute 'inertiagrouprange': expected two integer group numbers");
+      compiler_.inertiagrouprange[i] = static_cast<int>(range[i]);
+    }
   }
   a.Number("boundmass", &compiler_.boundmass);
   a.Number("boundinertia", &compiler_.boundinertia);
@@ -668,6 +682,7 @@ void Importer::ReadActuatorAttributes(Attributes& a, const std::string& kind, Ac
     const bool has_kv = a.Number("kv", &kv);
     const bool has_dampratio = a.Number("dampratio", &dampratio);
     if (has_kv && has_dampratio) a.Fail("kv and dampratio cannot both be given");
+    if (has_dampratio && kp < 0) a.Fail("dampratio needs a non-negative kp");
     if (kv < 0 || dampratio < 0) a.Fail("kv and dampratio cannot be negative");
     act.gainprm[0] = kp;
     act.biasprm[1] = -kp;
@@ -712,6 +727,7 @@ void Importer::ReadAssets(const XMLElement* e) {
     if (kind == "mesh") {
       ReadMesh(child);
     } else if (kind == "texture" || kind == "material" || kind == "skin") {
+      may_reference_bodies_ |= kind == "skin";
       continue;  // appearance only
     } else if (kind == "hfield") {
       continue;  // a geom that uses it is rejected
@@ -907,7 +923,8 @@ void Importer::ReadBody(const std::vector<const XMLElement*>& elements, int pare
             offset.Apply(&inner.pos, &inner.quat);
             walk(c, cls, inner, true);
           } else if (kind == "camera" || kind == "light") {
-            continue;  // rendering only
+            may_reference_bodies_ = true;  // rendering only, but it blocks fusestatic
+            continue;
           } else if (kind == "composite" || kind == "flexcomp" || kind == "plugin" || kind == "attach" ||
                      kind == "replicate") {
             Fail(cw, "<" + kind + "> is not supported by this importer");
@@ -1263,8 +1280,9 @@ void Importer::AddSite(int body, const SiteSpec& spec, const std::string& name, 
   model_.sites.push_back(std::move(s));
 }
 
-// Static bodies (no joints, not the world, not mocap) merged into their parent, with MuJoCo's
-// fusestatic: geoms and sites move to the parent, masses combine, children are re-attached.
+// MuJoCo's fusestatic: every body without joints (and not mocap) is merged into its parent, the
+// world included; its geoms and sites move to the parent, masses combine (the world's stays 0),
+// its children are re-attached to the parent.
 void Importer::FuseStaticBodies() {
   // Implemented as a rebuild of the body list in depth-first order.
   const std::vector<Body> old = model_.bodies;
@@ -1277,11 +1295,12 @@ void Importer::FuseStaticBodies() {
   for (size_t i = 1; i < old.size(); ++i) {
     const Body& b = old[i];
     const int p = b.parent;
-    const bool fuse = b.joints.empty() && !b.mocap && p != 0;
+    const bool fuse = b.joints.empty() && !b.mocap;
     if (fuse) {
       new_index[i] = new_index[p];
       offset_quat[i] = offset_quat[p] * b.quat;
       offset_pos[i] = offset_pos[p] + offset_quat[p] * b.pos;
+      if (new_index[p] == 0) continue;  // fused into the world: its mass is of no consequence
       Body& target = bodies[new_index[p]];
       // Combine mass properties in the target body's frame.
       const Mat3 r = offset_quat[i].toRotationMatrix();
@@ -1371,6 +1390,7 @@ void Importer::ReadContact(const XMLElement* e) {
     a.Ignore({"name"});
     a.Finish();
     model_.contact_excludes.push_back(ex);
+    may_reference_bodies_ = true;
   }
 }
 
@@ -1444,6 +1464,7 @@ void Importer::ReadActuators(const XMLElement* e) {
     act.force_range[1] = spec.forcerange[1];
     if (act.force_limited && !(act.force_range[0] < act.force_range[1])) a.Fail(what + ": invalid forcerange (lower must be below upper)");
     model_.actuators.push_back(std::move(act));
+    may_reference_bodies_ = true;
   }
 }
 

@@ -69,9 +69,12 @@ const XmlFiles::Document& XmlFiles::Parse(const std::string& text, const std::st
   doc.path = path;
   doc.included_by = included_by;
   if (doc.xml->Parse(text.data(), text.size()) != tinyxml2::XML_SUCCESS) {
-    const char* detail = doc.xml->ErrorStr();
+    // tinyxml2's text repeats the error id and line ("Error=X ErrorID=n (0x..) Line number=n: d").
+    std::string detail = doc.xml->ErrorStr() ? doc.xml->ErrorStr() : "";
+    const size_t colon = detail.find(": ", detail.find("Line number="));
+    detail = colon == std::string::npos ? std::string() : ": " + detail.substr(colon + 2);
     ThrowInputError(path, doc.xml->ErrorLineNum(),
-                    OneLine(std::string("malformed XML: ") + (detail ? detail : doc.xml->ErrorName())));
+                    OneLine(std::string("malformed XML (") + doc.xml->ErrorName() + ")" + detail));
   }
   if (!doc.xml->RootElement()) ThrowInputError(path, 0, "malformed XML: no root element");
   document_index_[doc.xml.get()] = documents_.size();

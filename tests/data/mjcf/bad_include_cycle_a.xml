@@ -1,0 +1,3 @@
+<mujoco>
+  <include file="bad_include_cycle_b.xml"/>
+</mujoco>

@@ -1,0 +1,5 @@
+<mujoco>
+  <worldbody>
+    <include file="no_such_part.xml"/>
+  </worldbody>
+</mujoco>
