@@ -414,11 +414,11 @@ RowMatrixXd MatrixFromNpy(const NpyArray& array) {
     cols = array.shape[0];
   } else if (array.shape.size() >= 2) {
     rows = array.shape[0];
-    cols = rows == 0 ? 0 : n / rows;
-    if (rows == 0) {  // keep the trailing width of an empty array
-      cols = 1;
-      for (std::size_t i = 1; i < array.shape.size(); ++i) cols *= array.shape[i];
-    }
+    // The trailing width, also for an empty array (0 x 263 stays 0 x 263).
+    const std::vector<std::int64_t> trailing(array.shape.begin() + 1, array.shape.end());
+    const std::int64_t width = CheckedProduct(trailing, std::numeric_limits<Eigen::Index>::max());
+    if (width < 0) throw std::invalid_argument("MatrixFromNpy: shape " + ShapeText(array.shape) + " is too large");
+    cols = width;
   }
   RowMatrixXd matrix(rows, cols);
   for (std::int64_t i = 0; i < n; ++i) matrix.data()[i] = array.ValueAsDouble(i);
