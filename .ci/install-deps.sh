@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build ccache clang libclang-rt-14-dev pkg-config
   libbullet-dev libbullet-extras-dev libeigen3-dev liburdfdom-dev libassimp-dev libtinyxml2-dev
-  libmujoco-dev libmujoco-samples
+  libmujoco-dev libmujoco-samples libqhull-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   libspdlog-dev libfmt-dev libzip-dev
 )
