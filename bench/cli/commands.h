@@ -12,5 +12,7 @@ void SetExitCode(int code);
 int ExitCode();
 
 void AddModelCommands(CLI::App& app);  // rfb model info|check
+void AddSimCommands(CLI::App& app);    // rfb sim parity|mjcf
+void AddMotionCommands(CLI::App& app); // rfb motion import-bvh, rfb corpus make
 
 }  // namespace rfb::cli

@@ -86,4 +86,7 @@ class Simulator {
 // Builds a simulator of the given engine. Throws InputError for models the engine cannot build.
 std::unique_ptr<Simulator> MakeSimulator(Engine engine, const RobotModel& model, const SimulatorOptions& options);
 
+// Whether this build has the engine's backend (MakeSimulator throws InputError for one it lacks).
+bool EngineAvailable(Engine engine);
+
 }  // namespace rfb::sim

@@ -1,0 +1,72 @@
+#include "sim/env/simulator.h"
+
+#include "sim/util/error.h"
+
+#if __has_include("sim/bullet/bullet_simulator.h")
+#include "sim/bullet/bullet_simulator.h"
+#define RFB_HAVE_BULLET_BACKEND 1
+#endif
+#ifdef RFB_WITH_MUJOCO
+#include "sim/mujoco/mujoco_simulator.h"
+#endif
+
+namespace rfb::sim {
+
+const char* ToString(Engine engine) {
+  switch (engine) {
+    case Engine::kBullet: return "bullet";
+    case Engine::kMuJoCo: return "mujoco";
+  }
+  return "?";
+}
+
+Engine ParseEngine(const std::string& name) {
+  if (name == "bullet") return Engine::kBullet;
+  if (name == "mujoco") return Engine::kMuJoCo;
+  throw InputError("engine: expected 'bullet' or 'mujoco', got '" + name + "'");
+}
+
+const char* ToString(StepStatus status) {
+  switch (status) {
+    case StepStatus::kOk: return "ok";
+    case StepStatus::kNonFinite: return "non-finite state";
+    case StepStatus::kDiverged: return "diverged (|qvel| > 1e4)";
+  }
+  return "?";
+}
+
+bool EngineAvailable(Engine engine) {
+  switch (engine) {
+#ifdef RFB_HAVE_BULLET_BACKEND
+    case Engine::kBullet: return true;
+#else
+    case Engine::kBullet: return false;
+#endif
+#ifdef RFB_WITH_MUJOCO
+    case Engine::kMuJoCo: return true;
+#else
+    case Engine::kMuJoCo: return false;
+#endif
+  }
+  return false;
+}
+
+std::unique_ptr<Simulator> MakeSimulator(Engine engine, const RobotModel& model, const SimulatorOptions& options) {
+  switch (engine) {
+    case Engine::kBullet:
+#ifdef RFB_HAVE_BULLET_BACKEND
+      return MakeBulletSimulator(model, options);
+#else
+      throw InputError("engine 'bullet': this build has no Bullet backend");
+#endif
+    case Engine::kMuJoCo:
+#ifdef RFB_WITH_MUJOCO
+      return MakeMujocoSimulator(model, options);
+#else
+      throw InputError("engine 'mujoco': this build has no MuJoCo backend (configure with -DRFB_WITH_MUJOCO=ON)");
+#endif
+  }
+  throw InputError("unknown engine");
+}
+
+}  // namespace rfb::sim
