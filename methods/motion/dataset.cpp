@@ -342,29 +342,53 @@ Dataset LoadKitML(const std::string& dir, const LoadOptions& options) { return L
 
 // --- Writing -------------------------------------------------------------------------------
 
+namespace {
+
+// Per-column mean and sum of squared deviations over feature rows, merged clip by clip (Chan et
+// al.'s pairwise update), so that a dataset's statistics need one clip in memory at a time.
+class FeatureStats {
+ public:
+  explicit FeatureStats(int dim) : mean_(Eigen::VectorXd::Zero(dim)), m2_(Eigen::VectorXd::Zero(dim)) {}
+
+  void Add(const Features& f) {
+    if (f.cols() != mean_.size()) throw std::invalid_argument("FeatureMeanStd: feature width mismatch");
+    if (f.rows() == 0) return;
+    const double n_b = static_cast<double>(f.rows());
+    const Eigen::VectorXd mean_b = f.colwise().mean().transpose();
+    const Eigen::VectorXd m2_b = (f.rowwise() - mean_b.transpose()).array().square().colwise().sum().matrix().transpose();
+    const double n = rows_ + n_b;
+    const Eigen::VectorXd delta = mean_b - mean_;
+    mean_ += delta * (n_b / n);
+    m2_ += m2_b + delta.cwiseProduct(delta) * (rows_ * n_b / n);
+    rows_ = n;
+  }
+
+  // Mean and population std (numpy's default), the std averaged per block as HumanML3D does.
+  std::pair<Eigen::VectorXd, Eigen::VectorXd> Finish(int num_joints) const {
+    if (rows_ == 0) throw std::invalid_argument("FeatureMeanStd: no feature rows");
+    const FeatureLayout layout = LayoutFor(num_joints);
+    Eigen::VectorXd deviation = (m2_ / rows_).cwiseSqrt();
+    const std::pair<int, int> blocks[] = {{0, 1}, {1, 3}, {3, 4}, {layout.ric_begin, layout.ric_end}, {layout.rot_begin, layout.rot_end},
+                                          {layout.vel_begin, layout.vel_end}, {layout.contact_begin, layout.contact_end}};
+    for (const auto& [begin, end] : blocks) {
+      double average = deviation.segment(begin, end - begin).mean();
+      if (average == 0.0) average = 1.0;  // a constant block: avoid dividing by zero downstream
+      deviation.segment(begin, end - begin).setConstant(average);
+    }
+    return {mean_, deviation};
+  }
+
+ private:
+  Eigen::VectorXd mean_, m2_;
+  double rows_ = 0.0;
+};
+
+}  // namespace
+
 std::pair<Eigen::VectorXd, Eigen::VectorXd> FeatureMeanStd(const std::vector<const Features*>& features, int num_joints) {
-  const FeatureLayout layout = LayoutFor(num_joints);
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(layout.dim);
-  std::int64_t rows = 0;
-  for (const Features* f : features) {
-    if (f->cols() != layout.dim) throw std::invalid_argument("FeatureMeanStd: feature width mismatch");
-    sum += f->colwise().sum().transpose();
-    rows += f->rows();
-  }
-  if (rows == 0) throw std::invalid_argument("FeatureMeanStd: no feature rows");
-  const Eigen::VectorXd mean = sum / static_cast<double>(rows);
-  Eigen::VectorXd squares = Eigen::VectorXd::Zero(layout.dim);  // second pass: numerically stable
-  for (const Features* f : features) squares += (f->rowwise() - mean.transpose()).array().square().colwise().sum().matrix().transpose();
-  Eigen::VectorXd std = (squares / static_cast<double>(rows)).cwiseSqrt();  // population std, as numpy
-  // HumanML3D replaces each block's std by the block average (7 blocks).
-  const std::pair<int, int> blocks[] = {{0, 1}, {1, 3}, {3, 4}, {layout.ric_begin, layout.ric_end}, {layout.rot_begin, layout.rot_end},
-                                        {layout.vel_begin, layout.vel_end}, {layout.contact_begin, layout.contact_end}};
-  for (const auto& [begin, end] : blocks) {
-    double average = std.segment(begin, end - begin).mean();
-    if (average == 0.0) average = 1.0;  // a constant block: avoid dividing by zero downstream
-    std.segment(begin, end - begin).setConstant(average);
-  }
-  return {mean, std};
+  FeatureStats stats(LayoutFor(num_joints).dim);
+  for (const Features* f : features) stats.Add(*f);
+  return stats.Finish(num_joints);
 }
 
 namespace {
@@ -416,7 +440,8 @@ WriteSummary WriteHumanML3DDataset(const std::string& dir, const std::vector<Cli
   try {
     fs::remove_all(staging);
     for (const char* sub : {"new_joint_vecs", "new_joints", "texts"}) fs::create_directories(staging / sub);
-    std::map<std::string, Features> features_by_id;
+    const std::set<std::string> train(splits.train.begin(), splits.train.end());
+    FeatureStats train_stats(skeleton.FeatureDim());
     for (const ClipToWrite& clip : clips) {
       Features features;
       try {
@@ -434,7 +459,7 @@ WriteSummary WriteHumanML3DDataset(const std::string& dir, const std::vector<Cli
       for (const Caption& caption : clip.captions) text += FormatCaptionLine(caption) + "\n";
       WriteFileAtomically((staging / "texts" / (clip.id + ".txt")).string(), text);
       summary.feature_rows += stored.rows();
-      features_by_id.emplace(clip.id, stored);
+      if (train.count(clip.id)) train_stats.Add(stored);
     }
     summary.clips = static_cast<int>(clips.size());
 
@@ -449,11 +474,9 @@ WriteSummary WriteHumanML3DDataset(const std::string& dir, const std::vector<Cli
     WriteFileAtomically((staging / "train_val.txt").string(), IdLines(train_val));
     WriteFileAtomically((staging / "all.txt").string(), IdLines(all));
 
-    std::vector<const Features*> train_features;
-    for (const std::string& id : splits.train) train_features.push_back(&features_by_id.at(id));
-    const auto [mean, std] = FeatureMeanStd(train_features, J);
-    WriteNpy((staging / "Mean.npy").string(), NpyFromVector(mean, options.dtype));
-    WriteNpy((staging / "Std.npy").string(), NpyFromVector(std, options.dtype));
+    const auto [train_mean, train_std] = train_stats.Finish(J);
+    WriteNpy((staging / "Mean.npy").string(), NpyFromVector(train_mean, options.dtype));
+    WriteNpy((staging / "Std.npy").string(), NpyFromVector(train_std, options.dtype));
 
     std::map<std::string, std::string> category_by_id;
     for (const ClipToWrite& clip : clips)

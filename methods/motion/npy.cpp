@@ -254,6 +254,11 @@ void DecodeData(std::string_view data, NpyArray& array) {
 }
 
 template <typename T>
+void StoreLittleEndian(char* p, T value) {
+  std::memcpy(p, &value, sizeof(T));
+}
+
+template <typename T>
 void AppendLittleEndian(std::string& out, T value) {
   char bytes[sizeof(T)];
   std::memcpy(bytes, &value, sizeof(T));
@@ -366,16 +371,18 @@ std::string SerializeNpy(const NpyArray& array) {
     AppendLittleEndian(out, static_cast<std::uint32_t>(header.size()));
   }
   out += header;
-  out.reserve(out.size() + static_cast<std::size_t>(n) * NpyItemSize(array.dtype));
+  const std::size_t data_start = out.size();
+  out.resize(data_start + static_cast<std::size_t>(n) * NpyItemSize(array.dtype));
+  char* p = out.data() + data_start;
   for (std::int64_t i = 0; i < n; ++i) {
     switch (array.dtype) {
-      case NpyDType::kFloat32: AppendLittleEndian(out, static_cast<float>(array.floats[i])); break;
-      case NpyDType::kFloat64: AppendLittleEndian(out, array.floats[i]); break;
-      case NpyDType::kInt32: AppendLittleEndian(out, static_cast<std::int32_t>(array.ints[i])); break;
-      case NpyDType::kInt64: AppendLittleEndian(out, array.ints[i]); break;
-      case NpyDType::kUInt8: out += static_cast<char>(static_cast<unsigned char>(array.ints[i])); break;
-      case NpyDType::kInt8: out += static_cast<char>(static_cast<signed char>(array.ints[i])); break;
-      case NpyDType::kBool: out += static_cast<char>(array.ints[i] != 0 ? 1 : 0); break;
+      case NpyDType::kFloat32: StoreLittleEndian(p + 4 * i, static_cast<float>(array.floats[i])); break;
+      case NpyDType::kFloat64: StoreLittleEndian(p + 8 * i, array.floats[i]); break;
+      case NpyDType::kInt32: StoreLittleEndian(p + 4 * i, static_cast<std::int32_t>(array.ints[i])); break;
+      case NpyDType::kInt64: StoreLittleEndian(p + 8 * i, array.ints[i]); break;
+      case NpyDType::kUInt8: p[i] = static_cast<char>(static_cast<unsigned char>(array.ints[i])); break;
+      case NpyDType::kInt8: p[i] = static_cast<char>(static_cast<signed char>(array.ints[i])); break;
+      case NpyDType::kBool: p[i] = static_cast<char>(array.ints[i] != 0 ? 1 : 0); break;
     }
   }
   return out;

@@ -151,6 +151,14 @@ TEST(DatasetWriter, WritesTheLayoutAndLoadsItBack) {
   const Features& f2 = dataset.Find("c2")->features;
   const double expected_height_mean = (f0.col(3).sum() + f2.col(3).sum()) / (f0.rows() + f2.rows());
   EXPECT_NEAR(dataset.mean[3], expected_height_mean, 1e-6);
+  // Root height is a one-column block: its Std is the plain population std of the train rows.
+  double squares = 0.0;
+  for (const Features* f : {&f0, &f2}) squares += (f->col(3).array() - expected_height_mean).square().sum();
+  EXPECT_NEAR(dataset.std[3], std::sqrt(squares / (f0.rows() + f2.rows())), 1e-6);
+  // FeatureMeanStd merges clip by clip; the result equals the pooled computation.
+  const auto [pooled_mean, pooled_std] = FeatureMeanStd({&f0, &f2}, kNumJoints);
+  EXPECT_NEAR(pooled_mean[3], expected_height_mean, 1e-12);
+  EXPECT_NEAR(pooled_std[3], std::sqrt(squares / (f0.rows() + f2.rows())), 1e-12);
   const FeatureLayout l = LayoutFor(kNumJoints);
   for (int c = l.ric_begin; c < l.ric_end; ++c) EXPECT_EQ(dataset.std[c], dataset.std[l.ric_begin]);
   for (int c = l.vel_begin; c < l.vel_end; ++c) EXPECT_EQ(dataset.std[c], dataset.std[l.vel_begin]);
