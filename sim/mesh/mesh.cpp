@@ -26,14 +26,14 @@ constexpr double kEps = 1e-14;     // MuJoCo's mjEPS
 }
 
 // Merges vertices with exactly equal coordinates (-0 and +0 are the same position), as MuJoCo
-// does for STL files. Open addressing over the vertex list: fast for the ~10^6 vertices of a
-// full robot's meshes.
+// does for STL files. Open addressing with the coordinates stored in the slots, so that a lookup
+// touches one cache line: fast for the ~10^6 vertices of a full robot's meshes.
 class VertexMerger {
  public:
   VertexMerger(std::vector<Eigen::Vector3f>* vertices, size_t expected) : vertices_(vertices) {
     size_t capacity = 16;
     while (capacity < 2 * expected) capacity *= 2;
-    slots_.assign(capacity, -1);
+    slots_.assign(capacity, Slot{});
     vertices_->reserve(expected);
   }
   int Add(float x, float y, float z) {
@@ -43,18 +43,21 @@ class VertexMerger {
     if (2 * (vertices_->size() + 1) > slots_.size()) Grow();
     const size_t mask = slots_.size() - 1;
     for (size_t i = Hash(x, y, z) & mask;; i = (i + 1) & mask) {
-      const int slot = slots_[i];
-      if (slot < 0) {
-        slots_[i] = static_cast<int>(vertices_->size());
+      Slot& slot = slots_[i];
+      if (slot.index < 0) {
+        slot = Slot{x, y, z, static_cast<int>(vertices_->size())};
         vertices_->emplace_back(x, y, z);
-        return slots_[i];
+        return slot.index;
       }
-      const Eigen::Vector3f& v = (*vertices_)[slot];
-      if (v[0] == x && v[1] == y && v[2] == z) return slot;
+      if (slot.x == x && slot.y == y && slot.z == z) return slot.index;
     }
   }
 
  private:
+  struct Slot {
+    float x = 0, y = 0, z = 0;
+    int index = -1;
+  };
   static size_t Hash(float x, float y, float z) {
     uint32_t b[3];
     std::memcpy(&b[0], &x, 4);
@@ -65,19 +68,18 @@ class VertexMerger {
     return static_cast<size_t>(h ^ (h >> 29));
   }
   void Grow() {
-    std::vector<int> old(slots_.size() * 2, -1);
+    std::vector<Slot> old(slots_.size() * 2);
     slots_.swap(old);
     const size_t mask = slots_.size() - 1;
-    for (int s : old) {
-      if (s < 0) continue;
-      const Eigen::Vector3f& v = (*vertices_)[s];
-      size_t i = Hash(v[0], v[1], v[2]) & mask;
-      while (slots_[i] >= 0) i = (i + 1) & mask;
+    for (const Slot& s : old) {
+      if (s.index < 0) continue;
+      size_t i = Hash(s.x, s.y, s.z) & mask;
+      while (slots_[i].index >= 0) i = (i + 1) & mask;
       slots_[i] = s;
     }
   }
   std::vector<Eigen::Vector3f>* vertices_;
-  std::vector<int> slots_;
+  std::vector<Slot> slots_;
 };
 
 // The file's bytes in one read (meshes are large; stream buffering costs more than the parse).

@@ -22,7 +22,6 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -185,8 +184,42 @@ class Importer {
   void ReadDefaults(const XMLElement* e, int parent_class, bool top_level);
   void ReadAssets(const XMLElement* e);
   void ReadMesh(const XMLElement* e);
+  // Bodies: the body element, what it holds, and its mass properties.
+  struct PendingGeom {
+    GeomSpec spec;
+    std::string name;
+    SourceLocation where;
+    FrameOffset frame;
+  };
+  struct PendingChild {
+    const XMLElement* element;
+    int childclass;
+    FrameOffset frame;
+  };
+  struct BodyContents {
+    std::vector<PendingGeom> geoms;
+    std::vector<PendingChild> children;
+    const XMLElement* inertial = nullptr;
+  };
+  struct BodyMass {  // an inertial frame with principal moments, or a full tensor when known
+    Vec3 pos = Vec3::Zero();
+    Quat quat = Quat::Identity();
+    double mass = 0;
+    Vec3 principal = Vec3::Zero();  // decreasing order when `full` is set
+    std::optional<Mat3> full;       // tensor in the body frame (fullinertia, several geoms)
+  };
   void ReadBody(const std::vector<const XMLElement*>& elements, int parent, int childclass,
                 const FrameOffset& frame);
+  int AddBody(const XMLElement* e, int parent, int* childclass, const FrameOffset& frame);
+  void CollectBodyContents(const XMLElement* container, int body, int cls, const FrameOffset& offset,
+                           bool in_frame, BodyContents* out);
+  BodyMass ReadInertial(const XMLElement* e);
+  std::optional<BodyMass> MassFromGeoms(const Body& body, const std::vector<int>& geom_indices,
+                                        const std::vector<GeomMass>& geom_masses) const;
+  void SetBodyInertial(Body& body, const BodyMass& m) const;
+  bool InInertiaGroups(int group) const {
+    return group >= compiler_.inertiagrouprange[0] && group <= compiler_.inertiagrouprange[1];
+  }
   void ReadContact(const XMLElement* e);
   void ReadActuators(const XMLElement* e);
   void ReadKeyframes(const XMLElement* e);
@@ -203,6 +236,7 @@ class Importer {
 
   // Compilation helpers.
   int ClassOf(Attributes& a, int inherited);
+  int ClassNamed(const Attributes& a, const std::string& name) const;
   Attributes Attrs(const XMLElement* e) { return Attributes(e, files_.Where(e), &model_.warnings); }
   void AddJoint(int body, const JointSpec& spec, const std::string& name, const SourceLocation& where,
                 bool is_free_element);
@@ -464,9 +498,12 @@ void Importer::ReadOption(const XMLElement* e) {
 
 int Importer::ClassOf(Attributes& a, int inherited) {
   auto name = a.Text("class");
-  if (!name) return inherited;
-  auto it = class_index_.find(*name);
-  if (it == class_index_.end()) a.Fail("unknown default class '" + *name + "'");
+  return name ? ClassNamed(a, *name) : inherited;
+}
+
+int Importer::ClassNamed(const Attributes& a, const std::string& name) const {
+  auto it = class_index_.find(name);
+  if (it == class_index_.end()) a.Fail("unknown default class '" + name + "'");
   return it->second;
 }
 
@@ -818,137 +855,22 @@ void Importer::ReadMesh(const XMLElement* e) {
 void Importer::ReadBody(const std::vector<const XMLElement*>& elements, int parent, int childclass,
                         const FrameOffset& frame) {
   const bool is_world = parent < 0;
-  const XMLElement* e = elements.front();
-  const SourceLocation where = files_.Where(e);
-  int body_index = 0;
-  if (!is_world) {
-    Attributes a = Attrs(e);
-    Body body;
-    body.name = OrDefault(a.Text("name"));
-    body.parent = parent;
-    body.source = where;
-    if (auto cc = a.Text("childclass")) {
-      auto it = class_index_.find(*cc);
-      if (it == class_index_.end()) a.Fail("unknown default class '" + *cc + "'");
-      childclass = it->second;
-    }
-    a.Vector3("pos", &body.pos);
-    Orientation o;
-    ReadOrientation(a, o);
-    body.quat = Resolve(o, where, "body");
-    frame.Apply(&body.pos, &body.quat);
-    a.Bool("mocap", &body.mocap);
-    a.Unsupported("gravcomp", "0");
-    a.Ignore({"user", "sleep"});
-    a.Finish();
-    body_index = static_cast<int>(model_.bodies.size());
-    model_.bodies.push_back(std::move(body));
-    weld_of_body_.push_back(weld_of_body_[parent]);
-  }
-
-  // First pass: everything that belongs to this body; child bodies are collected.
-  struct PendingGeom {
-    GeomSpec spec;
-    std::string name;
-    SourceLocation where;
-    FrameOffset frame;
-  };
-  struct PendingChild {
-    const XMLElement* element;
-    int childclass;
-    FrameOffset frame;
-  };
-  std::vector<PendingGeom> geoms;
-  std::vector<PendingChild> children;
-  const XMLElement* inertial = nullptr;
-
-  // Walks the children of `container` (the body or a <frame> inside it).
-  std::function<void(const XMLElement*, int, const FrameOffset&, bool)> walk =
-      [&](const XMLElement* container, int cls_inherited, const FrameOffset& offset, bool in_frame) {
-        for (const XMLElement* c : files_.Children(container)) {
-          const std::string kind = c->Name();
-          const SourceLocation cw = files_.Where(c);
-          if (kind == "body") {
-            children.push_back({c, cls_inherited, offset});
-          } else if (kind == "geom") {
-            Attributes a = Attrs(c);
-            PendingGeom g{classes_[ClassOf(a, cls_inherited)].geom, OrDefault(a.Text("name")), cw, offset};
-            ReadGeomAttributes(a, g.spec);
-            a.Finish();
-            const bool visual = g.spec.contype == 0 && g.spec.conaffinity == 0;
-            if (!(compiler_.discardvisual && visual)) geoms.push_back(std::move(g));
-          } else if (kind == "site") {
-            Attributes a = Attrs(c);
-            SiteSpec s = classes_[ClassOf(a, cls_inherited)].site;
-            const std::string name = OrDefault(a.Text("name"));
-            ReadSiteAttributes(a, s);
-            a.Finish();
-            AddSite(body_index, s, name, cw, offset);
-          } else if (kind == "joint" || kind == "freejoint") {
-            if (is_world) Fail(cw, "<" + kind + "> cannot be used in <worldbody>");
-            if (in_frame) Fail(cw, "<" + kind + "> inside a <frame> is not supported");
-            Attributes a = Attrs(c);
-            const std::string name = OrDefault(a.Text("name"));
-            if (kind == "freejoint") {
-              JointSpec free;
-              free.type = JointType::kFree;
-              a.Ignore({"group", "align"});
-              a.Finish();
-              AddJoint(body_index, free, name, cw, true);
-            } else {
-              JointSpec j = classes_[ClassOf(a, cls_inherited)].joint;
-              ReadJointAttributes(a, j);
-              a.Finish();
-              AddJoint(body_index, j, name, cw, false);
-            }
-          } else if (kind == "inertial") {
-            if (is_world) Fail(cw, "<inertial> cannot be used in <worldbody>");
-            if (inertial) Fail(cw, "a body has at most one <inertial>");
-            inertial = c;
-          } else if (kind == "frame") {
-            Attributes a = Attrs(c);
-            int cls = cls_inherited;
-            if (auto cc = a.Text("childclass")) {
-              auto it = class_index_.find(*cc);
-              if (it == class_index_.end()) a.Fail("unknown default class '" + *cc + "'");
-              cls = it->second;
-            }
-            FrameOffset inner;
-            a.Vector3("pos", &inner.pos);
-            Orientation o;
-            ReadOrientation(a, o);
-            inner.quat = Resolve(o, cw, "frame");
-            a.Ignore({"name"});
-            a.Finish();
-            offset.Apply(&inner.pos, &inner.quat);
-            walk(c, cls, inner, true);
-          } else if (kind == "camera" || kind == "light") {
-            may_reference_bodies_ = true;  // rendering only, but it blocks fusestatic
-            continue;
-          } else if (kind == "composite" || kind == "flexcomp" || kind == "plugin" || kind == "attach" ||
-                     kind == "replicate") {
-            Fail(cw, "<" + kind + "> is not supported by this importer");
-          } else {
-            model_.warnings.push_back({cw, "unknown element <" + kind + "> in <body> ignored"});
-          }
-        }
-      };
-  // Frames apply to the body's children only; the body's own frame offset was used above.
-  for (const XMLElement* container : elements) walk(container, childclass, FrameOffset{}, false);
+  const int body_index = is_world ? 0 : AddBody(elements.front(), parent, &childclass, frame);
+  BodyContents contents;
+  for (const XMLElement* container : elements)
+    CollectBodyContents(container, body_index, childclass, FrameOffset{}, false, &contents);
   if (!is_world) CheckBodyJoints(body_index);
 
-  // Inertia: explicit <inertial>, or from geoms (MuJoCo's inertiafromgeom rules).
-  const bool explicit_inertial = inertial != nullptr;
-  const bool from_geoms = !is_world && (compiler_.inertiafromgeom == InertiaFromGeom::kTrue ||
-                                        (!explicit_inertial && compiler_.inertiafromgeom == InertiaFromGeom::kAuto));
-  auto in_inertia_groups = [&](int group) {
-    return group >= compiler_.inertiagrouprange[0] && group <= compiler_.inertiagrouprange[1];
-  };
+  // Geoms, with mass properties where MuJoCo infers them (inertiafromgeom, inertiagrouprange).
+  const bool explicit_inertial = contents.inertial != nullptr;
+  const bool geoms_give_inertia =
+      !is_world && (compiler_.inertiafromgeom == InertiaFromGeom::kTrue ||
+                    (!explicit_inertial && compiler_.inertiafromgeom == InertiaFromGeom::kAuto));
   std::vector<int> geom_indices;
   std::vector<GeomMass> geom_masses;
-  for (PendingGeom& g : geoms) {
+  for (PendingGeom& g : contents.geoms) {
     const bool infer = !is_world && (!explicit_inertial || compiler_.inertiafromgeom == InertiaFromGeom::kTrue) &&
-                       in_inertia_groups(g.spec.group);
+                       InInertiaGroups(g.spec.group);
     GeomMass gm;
     geom_indices.push_back(AddGeom(body_index, g.spec, g.name, g.where, g.frame, infer, &gm));
     geom_masses.push_back(gm);
@@ -956,103 +878,191 @@ void Importer::ReadBody(const std::vector<const XMLElement*>& elements, int pare
 
   if (!is_world) {
     Body& body = model_.bodies[body_index];
-    bool defined = false;
-    Vec3 ipos = Vec3::Zero();
-    Quat iquat = Quat::Identity();
-    double mass = 0;
-    Vec3 principal = Vec3::Zero();
-    std::optional<Mat3> full;  // set when the tensor is known in full (several geoms, fullinertia)
-
-    if (explicit_inertial) {
-      Attributes a = Attrs(inertial);
-      if (!a.Vector3("pos", &ipos)) a.Fail("attribute 'pos' is required");
-      if (!a.Number("mass", &mass)) a.Fail("attribute 'mass' is required");
-      Orientation o;
-      std::optional<Mat3> fullinertia;
-      ReadOrientation(a, o, true, &fullinertia);
-      const bool has_diag = a.Vector3("diaginertia", &principal);
-      if (has_diag && fullinertia) a.Fail("give either diaginertia or fullinertia, not both");
-      if (!has_diag && !fullinertia) a.Fail("one of 'diaginertia' or 'fullinertia' is required");
-      a.Finish();
-      iquat = Resolve(o, a.where(), "inertial");
-      if (fullinertia) {
-        Eigen::SelfAdjointEigenSolver<Mat3> eig(*fullinertia);
-        principal = eig.eigenvalues().reverse();
-        if (!(principal[2] >= kEps)) a.Fail("attribute 'fullinertia': inertia must have positive eigenvalues");
-        full = *fullinertia;
-        iquat = Quat::Identity();
-      }
-      defined = true;
+    std::optional<BodyMass> mass;
+    if (explicit_inertial) mass = ReadInertial(contents.inertial);
+    if (geoms_give_inertia) {
+      if (std::optional<BodyMass> from_geoms = MassFromGeoms(body, geom_indices, geom_masses)) mass = from_geoms;
     }
-    if (from_geoms) {
-      std::vector<int> sel;
-      for (size_t i = 0; i < geom_indices.size(); ++i)
-        if (in_inertia_groups(model_.geoms[geom_indices[i]].group)) sel.push_back(static_cast<int>(i));
-      if (sel.size() == 1) {
-        const Geom& g = model_.geoms[geom_indices[sel[0]]];
-        ipos = g.pos;
-        iquat = g.quat;
-        mass = geom_masses[sel[0]].mass;
-        principal = geom_masses[sel[0]].principal;
-        full.reset();
-        defined = true;
-      } else if (sel.size() > 1) {
-        mass = 0;
-        Vec3 com = Vec3::Zero();
-        for (int i : sel) {
-          mass += geom_masses[i].mass;
-          com += geom_masses[i].mass * model_.geoms[geom_indices[i]].pos;
-        }
-        if (mass < kMinVal) Fail(body.source, "body '" + body.name + "': mass of its geoms is too small to compute a centre of mass");
-        ipos = com / mass;
-        Mat3 total = Mat3::Zero();
-        for (int i : sel) {
-          const Geom& g = model_.geoms[geom_indices[i]];
-          const Mat3 r = g.quat.toRotationMatrix();
-          total += r * geom_masses[i].principal.asDiagonal() * r.transpose() +
-                   OffsetInertia(geom_masses[i].mass, g.pos - ipos);
-        }
-        Eigen::SelfAdjointEigenSolver<Mat3> eig(total);
-        principal = eig.eigenvalues().reverse();
-        if (!(principal[2] >= kEps)) Fail(body.source, "body '" + body.name + "': inertia from geoms has a zero principal moment");
-        full = total;
-        iquat = Quat::Identity();
-        defined = true;
-      }
+    if (!mass) {
+      // MuJoCo 2.2.2 copies the body frame into an undefined inertial frame (mass stays 0).
+      mass = BodyMass{};
+      mass->pos = body.pos;
+      mass->quat = body.quat;
     }
-    if (!defined) {
-      // MuJoCo 2.2.2 copies the body frame into the undefined inertial frame (mass stays 0).
-      ipos = body.pos;
-      iquat = body.quat;
-    }
-
-    // Bounds and the triangle inequality, on the principal moments as MuJoCo applies them.
-    const Vec3 before = principal;
-    mass = std::max(mass, compiler_.boundmass);
-    principal = principal.cwiseMax(compiler_.boundinertia);
-    if (mass < 0 || (principal.array() < 0).any()) Fail(body.source, "body '" + body.name + "': mass and inertia cannot be negative");
-    if (principal[0] + principal[1] < principal[2] || principal[0] + principal[2] < principal[1] ||
-        principal[1] + principal[2] < principal[0]) {
-      if (!compiler_.balanceinertia)
-        Fail(body.source, "body '" + body.name + "': inertia must satisfy A + B >= C (or set <compiler balanceinertia=\"true\">)");
-      principal.setConstant(principal.sum() / 3);
-    }
-    body.inertial.mass = mass;
-    body.inertial.com = ipos;
-    if (full && principal == before) {
-      body.inertial.inertia = *full;
-    } else {
-      Mat3 axes = iquat.toRotationMatrix();
-      if (full) {  // principal axes of the full tensor, in decreasing order
-        Eigen::SelfAdjointEigenSolver<Mat3> eig(*full);
-        axes = eig.eigenvectors().rowwise().reverse();
-      }
-      body.inertial.inertia = axes * principal.asDiagonal() * axes.transpose();
-    }
+    SetBodyInertial(body, *mass);
   }
 
-  // Second pass: child bodies, depth-first.
-  for (const PendingChild& c : children) ReadBody({c.element}, body_index, c.childclass, c.frame);
+  for (const PendingChild& c : contents.children) ReadBody({c.element}, body_index, c.childclass, c.frame);
+}
+
+int Importer::AddBody(const XMLElement* e, int parent, int* childclass, const FrameOffset& frame) {
+  Attributes a = Attrs(e);
+  Body body;
+  body.name = OrDefault(a.Text("name"));
+  body.parent = parent;
+  body.source = a.where();
+  if (auto cc = a.Text("childclass")) *childclass = ClassNamed(a, *cc);
+  a.Vector3("pos", &body.pos);
+  Orientation o;
+  ReadOrientation(a, o);
+  body.quat = Resolve(o, body.source, "body");
+  frame.Apply(&body.pos, &body.quat);
+  a.Bool("mocap", &body.mocap);
+  a.Unsupported("gravcomp", "0");
+  a.Ignore({"user", "sleep"});
+  a.Finish();
+  model_.bodies.push_back(std::move(body));
+  weld_of_body_.push_back(weld_of_body_[parent]);
+  return static_cast<int>(model_.bodies.size()) - 1;
+}
+
+// The elements of a body (or of a <frame> inside it, with the frame's offset and childclass):
+// joints and sites are added at once, geoms wait for the inertial, child bodies for the end.
+void Importer::CollectBodyContents(const XMLElement* container, int body, int cls, const FrameOffset& offset,
+                                   bool in_frame, BodyContents* out) {
+  const bool is_world = body == 0;
+  for (const XMLElement* c : files_.Children(container)) {
+    const std::string kind = c->Name();
+    const SourceLocation where = files_.Where(c);
+    if (kind == "body") {
+      out->children.push_back({c, cls, offset});
+    } else if (kind == "geom") {
+      Attributes a = Attrs(c);
+      PendingGeom g{classes_[ClassOf(a, cls)].geom, OrDefault(a.Text("name")), where, offset};
+      ReadGeomAttributes(a, g.spec);
+      a.Finish();
+      const bool visual = g.spec.contype == 0 && g.spec.conaffinity == 0;
+      if (!(compiler_.discardvisual && visual)) out->geoms.push_back(std::move(g));
+    } else if (kind == "site") {
+      Attributes a = Attrs(c);
+      SiteSpec site = classes_[ClassOf(a, cls)].site;
+      const std::string name = OrDefault(a.Text("name"));
+      ReadSiteAttributes(a, site);
+      a.Finish();
+      AddSite(body, site, name, where, offset);
+    } else if (kind == "joint" || kind == "freejoint") {
+      if (is_world) Fail(where, "<" + kind + "> cannot be used in <worldbody>");
+      if (in_frame) Fail(where, "<" + kind + "> inside a <frame> is not supported");
+      Attributes a = Attrs(c);
+      const std::string name = OrDefault(a.Text("name"));
+      JointSpec joint;  // a <freejoint> takes no defaults
+      if (kind == "freejoint") {
+        joint.type = JointType::kFree;
+        a.Ignore({"group", "align"});
+      } else {
+        joint = classes_[ClassOf(a, cls)].joint;
+        ReadJointAttributes(a, joint);
+      }
+      a.Finish();
+      AddJoint(body, joint, name, where, kind == "freejoint");
+    } else if (kind == "inertial") {
+      if (is_world) Fail(where, "<inertial> cannot be used in <worldbody>");
+      if (out->inertial) Fail(where, "a body has at most one <inertial>");
+      out->inertial = c;
+    } else if (kind == "frame") {
+      Attributes a = Attrs(c);
+      int inner_cls = cls;
+      if (auto cc = a.Text("childclass")) inner_cls = ClassNamed(a, *cc);
+      FrameOffset inner;
+      a.Vector3("pos", &inner.pos);
+      Orientation o;
+      ReadOrientation(a, o);
+      inner.quat = Resolve(o, where, "frame");
+      a.Ignore({"name"});
+      a.Finish();
+      offset.Apply(&inner.pos, &inner.quat);
+      CollectBodyContents(c, body, inner_cls, inner, true, out);
+    } else if (kind == "camera" || kind == "light") {
+      may_reference_bodies_ = true;  // rendering only, but it blocks fusestatic
+    } else if (kind == "composite" || kind == "flexcomp" || kind == "plugin" || kind == "attach" ||
+               kind == "replicate") {
+      Fail(where, "<" + kind + "> is not supported by this importer");
+    } else {
+      model_.warnings.push_back({where, "unknown element <" + kind + "> in <body> ignored"});
+    }
+  }
+}
+
+Importer::BodyMass Importer::ReadInertial(const XMLElement* e) {
+  Attributes a = Attrs(e);
+  BodyMass m;
+  if (!a.Vector3("pos", &m.pos)) a.Fail("attribute 'pos' is required");
+  if (!a.Number("mass", &m.mass)) a.Fail("attribute 'mass' is required");
+  Orientation o;
+  std::optional<Mat3> fullinertia;
+  ReadOrientation(a, o, true, &fullinertia);
+  const bool has_diag = a.Vector3("diaginertia", &m.principal);
+  if (has_diag && fullinertia) a.Fail("give either diaginertia or fullinertia, not both");
+  if (!has_diag && !fullinertia) a.Fail("one of 'diaginertia' or 'fullinertia' is required");
+  a.Finish();
+  m.quat = Resolve(o, a.where(), "inertial");
+  if (fullinertia) {
+    Eigen::SelfAdjointEigenSolver<Mat3> eig(*fullinertia);
+    m.principal = eig.eigenvalues().reverse();
+    if (!(m.principal[2] >= kEps)) a.Fail("attribute 'fullinertia': inertia must have positive eigenvalues");
+    m.full = *fullinertia;
+  }
+  return m;
+}
+
+// MuJoCo's GeomFrame: one geom gives its own frame and moments; several are combined about their
+// common centre of mass. Geoms outside inertiagrouprange do not count. None: no result.
+std::optional<Importer::BodyMass> Importer::MassFromGeoms(const Body& body, const std::vector<int>& geom_indices,
+                                                          const std::vector<GeomMass>& geom_masses) const {
+  std::vector<int> sel;
+  for (size_t i = 0; i < geom_indices.size(); ++i)
+    if (InInertiaGroups(model_.geoms[geom_indices[i]].group)) sel.push_back(static_cast<int>(i));
+  if (sel.empty()) return std::nullopt;
+  BodyMass m;
+  if (sel.size() == 1) {
+    const Geom& g = model_.geoms[geom_indices[sel[0]]];
+    m.pos = g.pos;
+    m.quat = g.quat;
+    m.mass = geom_masses[sel[0]].mass;
+    m.principal = geom_masses[sel[0]].principal;
+    return m;
+  }
+  Vec3 first_moment = Vec3::Zero();
+  for (int i : sel) {
+    m.mass += geom_masses[i].mass;
+    first_moment += geom_masses[i].mass * model_.geoms[geom_indices[i]].pos;
+  }
+  if (m.mass < kMinVal) Fail(body.source, "body '" + body.name + "': mass of its geoms is too small to compute a centre of mass");
+  m.pos = first_moment / m.mass;
+  Mat3 total = Mat3::Zero();
+  for (int i : sel) {
+    const Geom& g = model_.geoms[geom_indices[i]];
+    const Mat3 r = g.quat.toRotationMatrix();
+    total += r * geom_masses[i].principal.asDiagonal() * r.transpose() + OffsetInertia(geom_masses[i].mass, g.pos - m.pos);
+  }
+  Eigen::SelfAdjointEigenSolver<Mat3> eig(total);
+  m.principal = eig.eigenvalues().reverse();
+  if (!(m.principal[2] >= kEps)) Fail(body.source, "body '" + body.name + "': inertia from geoms has a zero principal moment");
+  m.full = total;
+  return m;
+}
+
+// Bounds and the triangle inequality, applied to the principal moments as MuJoCo does, then the
+// full tensor in the body frame.
+void Importer::SetBodyInertial(Body& body, const BodyMass& m) const {
+  double mass = std::max(m.mass, compiler_.boundmass);
+  Vec3 principal = m.principal.cwiseMax(compiler_.boundinertia);
+  if (mass < 0 || (principal.array() < 0).any()) Fail(body.source, "body '" + body.name + "': mass and inertia cannot be negative");
+  if (principal[0] + principal[1] < principal[2] || principal[0] + principal[2] < principal[1] ||
+      principal[1] + principal[2] < principal[0]) {
+    if (!compiler_.balanceinertia)
+      Fail(body.source, "body '" + body.name + "': inertia must satisfy A + B >= C (or set <compiler balanceinertia=\"true\">)");
+    principal.setConstant(principal.sum() / 3);
+  }
+  body.inertial.mass = mass;
+  body.inertial.com = m.pos;
+  if (m.full && principal == m.principal) {
+    body.inertial.inertia = *m.full;  // exact, not rebuilt from an eigendecomposition
+    return;
+  }
+  Mat3 axes = m.quat.toRotationMatrix();
+  if (m.full) axes = Eigen::SelfAdjointEigenSolver<Mat3>(*m.full).eigenvectors().rowwise().reverse();
+  body.inertial.inertia = axes * principal.asDiagonal() * axes.transpose();
 }
 
 void Importer::AddJoint(int body, const JointSpec& spec, const std::string& name, const SourceLocation& where,
