@@ -1,0 +1,322 @@
+#include "methods/motion/corpus.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "methods/motion/corpus_captions.h"
+#include "sim/util/atomic_file.h"
+
+namespace rfb::motion {
+namespace {
+
+using corpus::ActionSpec;
+using corpus::Direction;
+using corpus::Family;
+using corpus::Rng;
+
+constexpr int kMinFrames = 40;   // 2 s
+constexpr int kMaxFrames = 200;  // 10 s
+
+corpus::Side RandomSide(Rng& rng) { return rng.Chance(0.5) ? corpus::kLeft : corpus::kRight; }
+
+Direction LocomotionDirection(Rng& rng, double forward, double backward) {
+  const double u = rng.Uniform();
+  if (u < forward) return Direction::kForward;
+  if (u < forward + backward) return Direction::kBackward;
+  return rng.Chance(0.5) ? Direction::kLeft : Direction::kRight;
+}
+
+// Parameters of one action of a family, drawn from ranges that stay physically sensible.
+ActionSpec SampleAction(Family family, Rng& rng) {
+  ActionSpec a;
+  a.family = family;
+  a.side = RandomSide(rng);
+  a.direction = rng.Chance(0.5) ? Direction::kLeft : Direction::kRight;
+  a.tempo = rng.Uniform(0.8, 1.25);
+  a.amplitude = rng.Uniform(0.75, 1.3);
+  a.count = 1;
+  switch (family) {
+    case Family::kWalk:
+      a.direction = LocomotionDirection(rng, 0.55, 0.2);
+      if (a.direction == Direction::kForward) a.speed = rng.Uniform(0.8, 1.6);
+      else if (a.direction == Direction::kBackward) a.speed = rng.Uniform(0.6, 1.0);
+      else a.speed = rng.Uniform(0.3, 0.5);
+      a.count = a.direction == Direction::kForward || a.direction == Direction::kBackward ? rng.Int(4, 12) : rng.Int(2, 5);
+      break;
+    case Family::kJog:
+      a.direction = LocomotionDirection(rng, 0.6, 0.2);
+      if (a.direction == Direction::kForward) a.speed = rng.Uniform(2.0, 2.8);
+      else if (a.direction == Direction::kBackward) a.speed = rng.Uniform(1.5, 2.2);
+      else a.speed = rng.Uniform(0.8, 1.2);
+      a.count = a.direction == Direction::kForward || a.direction == Direction::kBackward ? rng.Int(8, 16) : rng.Int(3, 6);
+      break;
+    case Family::kRun:
+      a.direction = LocomotionDirection(rng, 0.6, 0.2);
+      if (a.direction == Direction::kForward) a.speed = rng.Uniform(3.0, 4.5);
+      else if (a.direction == Direction::kBackward) a.speed = rng.Uniform(2.2, 3.0);
+      else a.speed = rng.Uniform(1.2, 1.6);
+      a.count = a.direction == Direction::kForward || a.direction == Direction::kBackward ? rng.Int(8, 16) : rng.Int(3, 6);
+      break;
+    case Family::kSideStep: a.count = rng.Int(1, 3); break;
+    case Family::kTurn: a.angle_deg = rng.Pick(std::vector<double>{90.0, 90.0, 180.0, 180.0, 360.0}); break;
+    case Family::kWalkCircle:
+      a.angle_deg = rng.Chance(0.7) ? 360.0 : 180.0;
+      a.speed = rng.Uniform(0.8, 1.3);
+      a.count = a.angle_deg > 270 ? rng.Int(12, 18) : rng.Int(7, 10);
+      break;
+    case Family::kMarch: a.count = rng.Int(6, 14); break;
+    case Family::kSquat: a.count = rng.Int(1, 4); a.variant = rng.Int(0, 2); break;
+    case Family::kLunge: a.count = rng.Int(1, 3); a.variant = rng.Int(0, 2); break;
+    case Family::kJumpInPlace: a.count = rng.Int(1, 4); break;
+    case Family::kJumpForward: a.count = rng.Int(1, 3); break;
+    case Family::kJumpingJacks: a.count = rng.Int(3, 8); a.tempo = rng.Uniform(0.85, 1.2); break;
+    case Family::kHop: a.count = rng.Int(3, 8); break;
+    case Family::kFrontKick:
+    case Family::kSideKick: a.count = rng.Int(1, 3); a.variant = rng.Int(0, 1); break;
+    case Family::kJab:
+      a.side = rng.Chance(0.7) ? corpus::kLeft : corpus::kRight;
+      a.count = rng.Int(1, 4);
+      a.variant = rng.Int(0, 1);
+      break;
+    case Family::kPunch: a.count = rng.Int(1, 5); a.both = a.count > 1 && rng.Chance(0.3); break;
+    case Family::kUppercut: a.count = rng.Int(1, 3); break;
+    case Family::kBoxingCombo: a.count = rng.Int(3, 6); break;
+    case Family::kWave: a.count = rng.Int(2, 6); break;
+    case Family::kWaveBoth: a.count = rng.Int(2, 6); a.both = true; break;
+    case Family::kRaiseArms: a.variant = rng.Int(0, 2); a.both = rng.Chance(0.7); a.count = rng.Int(1, 3); break;
+    case Family::kClap: a.count = rng.Int(3, 10); a.tempo = rng.Uniform(0.8, 1.4); break;
+    case Family::kBow: a.count = rng.Int(1, 2); a.amplitude = rng.Uniform(0.6, 1.5); a.variant = rng.Int(0, 1); break;
+    case Family::kStretch: a.variant = rng.Int(0, 2); a.count = rng.Int(1, 2); break;
+    case Family::kBalance: a.variant = rng.Int(0, 1); a.amplitude = rng.Uniform(0.7, 1.8); break;
+    case Family::kDance: a.variant = rng.Chance(0.65) ? 0 : 1; a.count = rng.Int(6, 16); break;
+    case Family::kArmCircles: a.variant = rng.Int(0, 1); a.count = rng.Int(3, 8); break;
+    case Family::kToeTouch: a.count = rng.Int(1, 3); break;
+    case Family::kLookAround: a.count = rng.Int(1, 2); a.variant = rng.Chance(0.2) ? 1 : 0; break;
+    case Family::kSwim: a.variant = rng.Int(0, 1); break;
+    case Family::kViolin: a.count = rng.Int(3, 8); break;
+    case Family::kCarryBox: a.speed = rng.Uniform(0.7, 1.2); a.count = rng.Int(4, 10); break;
+    case Family::kClimbLadder: a.count = rng.Int(2, 5); break;
+    case Family::kCount: break;
+  }
+  return a;
+}
+
+std::vector<Family> GroundedFamilies() {
+  std::vector<Family> families;
+  for (int f = 0; f < static_cast<int>(Family::kCount); ++f) {
+    if (!corpus::IsFlaggedFamily(static_cast<Family>(f))) families.push_back(static_cast<Family>(f));
+  }
+  return families;
+}
+
+std::vector<Family> FlaggedFamilies() {
+  return {Family::kSwim, Family::kViolin, Family::kCarryBox, Family::kClimbLadder};
+}
+
+corpus::ClipResult Build(const corpus::BodyShape& body, double stance_width, std::uint64_t seed,
+                         const std::vector<ActionSpec>& actions, int lead_in, int lead_out, int gap) {
+  corpus::ClipBuilder builder(body, stance_width, seed);
+  builder.Idle(lead_in);
+  for (size_t i = 0; i < actions.size(); ++i) {
+    builder.Perform(actions[i]);
+    if (i + 1 < actions.size()) builder.Idle(gap);
+  }
+  builder.Idle(lead_out);
+  if (builder.num_frames() < kMinFrames) builder.Idle(kMinFrames - builder.num_frames());
+  return builder.Finish();
+}
+
+}  // namespace
+
+Caption ToDatasetCaption(const TaggedCaption& caption) {
+  Caption out;
+  out.text = CaptionText(caption);
+  for (const CaptionWord& word : caption) {
+    if (word.pos == "PUNCT") continue;
+    out.tokens.push_back({word.lemma, word.pos});
+  }
+  return out;
+}
+
+CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions& options) {
+  Rng rng(corpus::ClipSeed(seed, static_cast<std::uint64_t>(index)));
+  CorpusClip clip;
+  char id[16];
+  std::snprintf(id, sizeof(id), "%06d", index);
+  clip.id = id;
+  clip.body_scale = rng.Uniform(0.9, 1.1);
+  const corpus::BodyShape body = corpus::BodyShape::FromScale(clip.body_scale);
+  const double stance_width = rng.Uniform(0.17, 0.25) * clip.body_scale;
+
+  static const std::vector<Family> grounded = GroundedFamilies();
+  static const std::vector<Family> flagged = FlaggedFamilies();
+  if (rng.Chance(options.flagged_fraction)) {
+    clip.actions.push_back(SampleAction(rng.Pick(flagged), rng));
+  } else if (rng.Chance(options.composite_fraction)) {
+    const int n = rng.Chance(0.7) ? 2 : 3;
+    for (int i = 0; i < n; ++i) {
+      Family family = rng.Pick(grounded);
+      while (!clip.actions.empty() && clip.actions.back().family == family) family = rng.Pick(grounded);
+      clip.actions.push_back(SampleAction(family, rng));
+    }
+  } else {
+    clip.actions.push_back(SampleAction(rng.Pick(grounded), rng));
+  }
+
+  int lead_in = rng.Int(2, 6), lead_out = rng.Int(2, 6);
+  const int gap = rng.Int(0, 4);
+  if (clip.actions.front().family == Family::kSwim) lead_in = lead_out = 0;  // starts in the stroke
+  const std::uint64_t motion_seed = rng.Next();
+  corpus::ClipResult result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap);
+  // Too long for 10 s: fewer steps and repetitions (then fewer actions) until it fits.
+  for (int attempt = 0; result.joints.rows() > kMaxFrames && attempt < 12; ++attempt) {
+    bool shrunk = false;
+    for (ActionSpec& action : clip.actions) {
+      const int floor = action.family == Family::kJog || action.family == Family::kRun ? 7 : 1;
+      if (action.count > floor) {
+        action.count = std::max(floor, action.count * 3 / 4);
+        shrunk = true;
+      }
+      if (action.family == Family::kBalance && action.amplitude > 0.8) {
+        action.amplitude *= 0.75;
+        shrunk = true;
+      }
+      if (action.family == Family::kTurn && action.angle_deg > 180) {
+        action.angle_deg = 180;
+        shrunk = true;
+      }
+    }
+    if (!shrunk && clip.actions.size() > 1) clip.actions.pop_back();
+    result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap);
+  }
+  if (result.joints.rows() > kMaxFrames) {
+    // Still too long (a slow single action): keep the first 10 s. Every action starts from
+    // rest, so the cut lands in a valid pose; the pose solve already ran on the whole clip.
+    result.joints.conservativeResize(kMaxFrames, Eigen::NoChange);
+    std::erase_if(result.flights, [](const corpus::Flight& f) { return f.landing >= kMaxFrames; });
+  }
+  clip.joints = std::move(result.joints);
+  clip.flights = std::move(result.flights);
+  clip.diagnostics = result.diagnostics;
+  clip.stance_height_clamps = result.stance_height_clamps;
+  clip.captions = corpus::MakeCaptions(clip.actions, rng, 3);
+  if (clip.actions.size() == 1) {
+    clip.category = corpus::FamilyName(clip.actions.front().family);
+    clip.flag = corpus::FlagName(clip.actions.front().family);
+  } else {
+    clip.category = "composite";
+    clip.flag = "grounded";
+  }
+  return clip;
+}
+
+std::vector<CorpusClip> GenerateCorpus(const CorpusOptions& options, const std::function<void(int, int)>& progress) {
+  const int total = std::max(0, options.clips);
+  std::vector<CorpusClip> clips(static_cast<size_t>(total));
+  const int threads = std::clamp(options.threads, 1, 64);
+  std::atomic<int> next{0}, done{0};
+  auto work = [&] {
+    for (int i = next++; i < total; i = next++) {
+      clips[static_cast<size_t>(i)] = GenerateCorpusClip(options.seed, i, options);
+      ++done;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  if (threads == 1 || !progress) {
+    work();
+  } else {
+    while (done.load() < total) {
+      progress(done.load(), total);
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
+  for (std::thread& thread : pool) thread.join();
+  if (progress) progress(total, total);
+  return clips;
+}
+
+DatasetSplits CorpusSplits(const std::vector<std::string>& ids, std::uint64_t seed, double train_fraction,
+                           double val_fraction) {
+  std::vector<std::string> order = ids;
+  std::sort(order.begin(), order.end());
+  Rng rng(seed ^ 0x5b11c0ffee5eedULL);
+  for (size_t i = order.size(); i > 1; --i) {
+    std::swap(order[i - 1], order[static_cast<size_t>(rng.Int(0, static_cast<int>(i) - 1))]);
+  }
+  const size_t n = order.size();
+  const size_t train = static_cast<size_t>(std::llround(train_fraction * n));
+  const size_t val = std::min(n - train, static_cast<size_t>(std::llround(val_fraction * n)));
+  DatasetSplits splits;
+  splits.train.assign(order.begin(), order.begin() + static_cast<long>(train));
+  splits.val.assign(order.begin() + static_cast<long>(train), order.begin() + static_cast<long>(train + val));
+  splits.test.assign(order.begin() + static_cast<long>(train + val), order.end());
+  for (auto* split : {&splits.train, &splits.val, &splits.test}) std::sort(split->begin(), split->end());
+  return splits;
+}
+
+CorpusSummary WriteCorpus(const std::string& dir, const CorpusOptions& options, bool overwrite,
+                          const std::function<void(const char*, int, int)>& progress) {
+  CorpusSummary summary;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<CorpusClip> clips = GenerateCorpus(options, [&](int done, int total) {
+    if (progress) progress("generate", done, total);
+  });
+  const auto t1 = std::chrono::steady_clock::now();
+  summary.generation_s = std::chrono::duration<double>(t1 - t0).count();
+
+  std::vector<ClipToWrite> to_write;
+  std::vector<std::string> ids;
+  nlohmann::ordered_json meta;
+  meta["generator"] = "rfb corpus make";
+  meta["seed"] = options.seed;
+  meta["clips"] = options.clips;
+  meta["fps"] = kHumanML3DFps;
+  meta["flag_values"] = {"grounded", "non_grounded", "object_interaction"};
+  nlohmann::ordered_json per_clip = nlohmann::ordered_json::array();
+  nlohmann::ordered_json flagged_ids = nlohmann::ordered_json::array();
+  for (CorpusClip& clip : clips) {
+    ClipToWrite out;
+    out.id = clip.id;
+    out.joints = std::move(clip.joints);
+    for (const TaggedCaption& caption : clip.captions) out.captions.push_back(ToDatasetCaption(caption));
+    out.category = clip.category;
+    ids.push_back(clip.id);
+    nlohmann::ordered_json families = nlohmann::ordered_json::array();
+    for (const ActionSpec& action : clip.actions) families.push_back(corpus::FamilyName(action.family));
+    per_clip.push_back({{"id", clip.id},
+                        {"category", clip.category},
+                        {"families", families},
+                        {"flag", clip.flag},
+                        {"body_scale", std::round(clip.body_scale * 1e4) / 1e4},
+                        {"frames", out.joints.rows()}});
+    if (clip.flag != "grounded") {
+      flagged_ids.push_back(clip.id);
+      ++summary.flagged;
+    }
+    if (clip.actions.size() > 1) ++summary.composites;
+    summary.frames += out.joints.rows();
+    to_write.push_back(std::move(out));
+  }
+  clips.clear();
+  meta["flagged"] = flagged_ids;
+  meta["clips_meta"] = per_clip;
+  const DatasetSplits splits = CorpusSplits(ids, options.seed, options.train_fraction, options.val_fraction);
+  if (progress) progress("write", 0, static_cast<int>(to_write.size()));
+  WriteOptions write_options;
+  write_options.overwrite = overwrite;
+  WriteHumanML3DDataset(dir, to_write, splits, write_options);
+  WriteFileAtomically((std::filesystem::path(dir) / "corpus.json").string(), meta.dump(1) + "\n");
+  if (progress) progress("write", static_cast<int>(to_write.size()), static_cast<int>(to_write.size()));
+  summary.clips = static_cast<int>(to_write.size());
+  summary.writing_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  return summary;
+}
+
+}  // namespace rfb::motion

@@ -1,0 +1,82 @@
+// The embedded default text-motion corpus: procedural clips (corpus_motion.h) with captions from a
+// paraphrase grammar (corpus_captions.h), written in the HumanML3D layout (dataset.h).
+//
+// `rfb corpus make --out DIR` writes, besides the HumanML3D files of dataset.h:
+//   DIR/categories.txt  "<id> <category>": the action family ("walk", "jumping_jacks", ...) of a
+//                       single-action clip, "composite" for a clip of two or three actions
+//   DIR/corpus.json     the generator's settings and, per clip: id, category, families (in order),
+//                       flag, body_scale, frames; and "flagged": the ids of every clip whose flag is
+//                       not "grounded"
+// flag: "grounded"; "non_grounded" (swimming, climbing a ladder: the feet leave the floor or the
+// body floats) or "object_interaction" (playing the violin, carrying a box). About 10% of the
+// clips are flagged; PP-Opt's quality control drops them. Their captions also name the activity
+// (violin, swim, ladder, box), as the paper's caption-based filter expects.
+//
+// Clip i depends only on (seed, i): the output is the same for any thread count, and the same
+// seed gives byte-identical files.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "methods/motion/corpus_grammar.h"
+#include "methods/motion/corpus_motion.h"
+#include "methods/motion/dataset.h"
+
+namespace rfb::motion {
+
+struct CorpusOptions {
+  int clips = 4000;
+  std::uint64_t seed = 0;
+  int threads = 1;                 // clip generation only; the output does not depend on it
+  double flagged_fraction = 0.10;  // non-grounded or object-interaction clips
+  double composite_fraction = 0.35;
+  // Splits (fractions of all clips; the rest is test).
+  double train_fraction = 0.80;
+  double val_fraction = 0.05;
+};
+
+struct CorpusClip {
+  std::string id;                           // "000123"
+  JointPositions joints;                    // Y-up metres, 20 fps, feet on y = 0
+  std::vector<TaggedCaption> captions;      // three distinct captions
+  std::vector<corpus::ActionSpec> actions;  // what was performed, in order
+  std::string category;                     // family name or "composite"
+  std::string flag;                         // "grounded", "non_grounded", "object_interaction"
+  double body_scale = 1.0;                  // 1 = about 1.70 m tall
+  std::vector<corpus::Flight> flights;      // ballistic phases (frames)
+  corpus::PoseDiagnostics diagnostics;
+  int stance_height_clamps = 0;
+};
+
+// One clip of the corpus (index i of the corpus with this seed).
+CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions& options = {});
+
+// All clips, in index order. `progress(done, total)` is called from the calling thread.
+std::vector<CorpusClip> GenerateCorpus(const CorpusOptions& options,
+                                       const std::function<void(int, int)>& progress = nullptr);
+
+// Seeded train/val/test split of the clip ids (sorted within each split).
+DatasetSplits CorpusSplits(const std::vector<std::string>& ids, std::uint64_t seed, double train_fraction,
+                           double val_fraction);
+
+// A caption of the grammar as the dataset code stores it (text, lemma/POS tokens, whole clip).
+Caption ToDatasetCaption(const TaggedCaption& caption);
+
+struct CorpusSummary {
+  int clips = 0;
+  int flagged = 0;
+  int composites = 0;
+  std::int64_t frames = 0;
+  double generation_s = 0.0;  // clip generation (wall clock)
+  double writing_s = 0.0;     // features and files
+};
+
+// Generates the corpus and writes it to `dir` (which must not exist unless `overwrite`).
+// `progress(stage, done, total)` reports "generate" then "write".
+CorpusSummary WriteCorpus(const std::string& dir, const CorpusOptions& options, bool overwrite = false,
+                          const std::function<void(const char*, int, int)>& progress = nullptr);
+
+}  // namespace rfb::motion

@@ -1,0 +1,195 @@
+// The synthetic corpus's motion generator: procedural, seeded, kinematically clean actions on
+// the corpus body (corpus_body.h), composed into clips.
+//
+// How a clip is made:
+//   - every action starts and ends standing at rest (feet planted, arms hanging), so actions
+//     compose with continuous positions and zero velocity at the joins;
+//   - feet follow footsteps: a planted foot does not move at all; a swinging foot moves from one
+//     plant to the next on a minimum-jerk path, lifting off vertically first; locomotion plants
+//     each foot where the body's path will be at mid-stance ("foot placement-driven");
+//   - legs and arms reach their targets with analytic two-bone IK; the pelvis height is the
+//     action's wish, lowered (smoothly) wherever a planted leg could not reach its foot;
+//   - flight phases (jumps, hops, running, jumping jacks) are ballistic: the pelvis follows a
+//     parabola under g = 9.81 m/s^2 between the last and the first frame with a planted foot,
+//     with constant horizontal velocity; the stance phases around them are cubic Hermite arcs
+//     matched to the take-off and landing velocities.
+// Everything is deterministic given the Rng's seed (no global state, no std:: distributions).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "methods/motion/corpus_body.h"
+#include "methods/motion/skeleton.h"
+
+namespace rfb::motion::corpus {
+
+constexpr double kGravity = 9.81;  // m/s^2
+constexpr double kFrameTime = 1.0 / kHumanML3DFps;
+
+// A small deterministic generator (SplitMix64), the same on every platform and standard library.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t Next();
+  double Uniform();                          // [0, 1)
+  double Uniform(double lo, double hi);      // [lo, hi)
+  int Int(int lo, int hi);                   // [lo, hi], inclusive
+  bool Chance(double probability);
+  template <typename T>
+  const T& Pick(const std::vector<T>& items) {
+    return items[static_cast<size_t>(Int(0, static_cast<int>(items.size()) - 1))];
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+// Mixes a corpus seed and a clip index into the clip's own seed.
+std::uint64_t ClipSeed(std::uint64_t corpus_seed, std::uint64_t clip_index);
+
+enum class Family {
+  kWalk, kJog, kRun, kSideStep, kTurn, kWalkCircle, kMarch, kSquat, kLunge, kJumpInPlace, kJumpForward,
+  kJumpingJacks, kHop, kFrontKick, kSideKick, kJab, kPunch, kUppercut, kBoxingCombo, kWave, kWaveBoth,
+  kRaiseArms, kClap, kBow, kStretch, kBalance, kDance, kArmCircles, kToeTouch, kLookAround,
+  // Non-grounded or object-interaction behaviour (flagged; PP-Opt's quality control drops them).
+  kSwim, kViolin, kCarryBox, kClimbLadder,
+  kCount
+};
+
+const char* FamilyName(Family family);           // "walk", "jumping_jacks", ...
+bool IsFlaggedFamily(Family family);              // swim, violin, carry_box, climb_ladder
+const char* FlagName(Family family);              // "grounded", "non_grounded", "object_interaction"
+
+enum class Direction { kForward, kBackward, kLeft, kRight };
+
+// One action and its parameters (all used by the motion and by the captions).
+struct ActionSpec {
+  Family family = Family::kWalk;
+  Direction direction = Direction::kForward;  // locomotion direction, or turn / lean side
+  Side side = kLeft;                          // limb
+  bool both = false;                          // both limbs (waves, raised arms)
+  int count = 1;                              // steps or repetitions
+  double speed = 1.0;                         // m/s for locomotion
+  double amplitude = 1.0;                     // relative size of the movement (about 0.6 - 1.4)
+  double tempo = 1.0;                         // relative rate (about 0.75 - 1.35)
+  double angle_deg = 90.0;                    // turns
+  int variant = 0;                            // family-specific style
+};
+
+// A registered flight phase: the last frame with a planted foot before it and the first after.
+struct Flight {
+  int takeoff = 0;
+  int landing = 0;
+  int push = 6;    // stance frames before takeoff that shape the pelvis arc
+  int absorb = 6;  // stance frames after landing
+};
+
+struct ClipResult {
+  JointPositions joints;             // frames x 66
+  std::vector<PoseFrame> poses;      // the poses they came from
+  std::vector<Flight> flights;
+  PoseDiagnostics diagnostics;
+  int stance_height_clamps = 0;      // frames where the pelvis arc had to be lowered to keep a foot planted
+};
+
+class ClipBuilder {
+ public:
+  ClipBuilder(const BodyShape& body, double stance_width_m, std::uint64_t seed);
+
+  // Appends the frames of one action (from rest to rest).
+  void Perform(const ActionSpec& spec);
+  // Appends standing frames.
+  void Idle(int frames);
+  int num_frames() const { return static_cast<int>(frames_.size()); }
+
+  // Solves the pelvis heights and the swing feet, then computes the joints.
+  ClipResult Finish();
+
+  const BodyShape& body() const { return body_; }
+
+ private:
+  struct PelvisKey {
+    int frame = 0;
+    Vector3d position = Vector3d::Zero();  // y ignored
+    double heading = 0.0;
+    Vector3d velocity = Vector3d::Zero();  // m/s (y ignored)
+    double heading_rate = 0.0;              // rad/s
+  };
+  struct Path;
+  struct GaitStep {
+    Side side = kLeft;
+    int liftoff = 0;    // last planted frame before the swing
+    int touchdown = 0;  // first planted frame after it
+    double lateral = 0.0;  // plant offset from the path, along the body's left, m
+    double lift = 0.05;
+  };
+
+  PoseFrame RestPose() const;
+  int Append(int frames);  // rest frames; returns the first new frame
+  Vector3d RestPelvis() const;
+  double RestHeight() const { return rest_height_; }
+  void PlantStep(Side side, int liftoff, int touchdown, const Vector3d& target, double yaw, double lift,
+                 double pitch_amplitude);
+  void SwingWithBody(Side side, int liftoff, int touchdown, const Vector3d& from, const Vector3d& to);
+  void ApplyPelvisKeys(const std::vector<PelvisKey>& keys, int first, int last);
+  void SetDesiredHeight(int first, int last, double height);
+  void BlendArms(int first, int last, int ramp, const ArmPose (&arms)[2]);
+  void AddFlight(int takeoff, int landing, int push, int absorb);
+  double Envelope(int frame, int first, int last, int ramp) const;
+  // Progress along a gait's path per frame (first..end): smoothstep speed ramps up to
+  // ramp_up_end and down from ramp_down_start, the speed held constant through every flight
+  // phase of `steps` (horizontal velocity only changes while a foot is on the ground).
+  struct GaitProfile {
+    int first = 0;
+    std::vector<double> progress;  // 0..1
+    std::vector<double> speed;     // fraction of the full speed
+    double distance_frames = 0.0;  // path length in frames at full speed
+  };
+  static GaitProfile MakeProfile(const std::vector<GaitStep>& steps, int first, int end, int ramp_up_end,
+                                 int ramp_down_start);
+  void RunGait(const Path& path, const std::vector<GaitStep>& steps, const GaitProfile& profile, int end,
+               double arm_swing, double lean, double desired_height, bool march);
+
+  // Actions.
+  void Locomote(const ActionSpec& spec);
+  void LocomoteSideways(const ActionSpec& spec);
+  void TurnInPlace(const ActionSpec& spec);
+  void WalkCircle(const ActionSpec& spec);
+  void March(const ActionSpec& spec);
+  void SideStep(const ActionSpec& spec);
+  void Squat(const ActionSpec& spec);
+  void Lunge(const ActionSpec& spec);
+  void Jump(const ActionSpec& spec, double distance_m);
+  void JumpingJacks(const ActionSpec& spec);
+  void Hop(const ActionSpec& spec);
+  void Kick(const ActionSpec& spec, bool side_kick);
+  void Strikes(const ActionSpec& spec, const std::vector<int>& strikes, bool step_into_stance);
+  void Wave(const ActionSpec& spec);
+  void RaiseArms(const ActionSpec& spec);
+  void Clap(const ActionSpec& spec);
+  void Bow(const ActionSpec& spec);
+  void Stretch(const ActionSpec& spec);
+  void Balance(const ActionSpec& spec);
+  void Dance(const ActionSpec& spec);
+  void ArmCircles(const ActionSpec& spec);
+  void ToeTouch(const ActionSpec& spec);
+  void LookAround(const ActionSpec& spec);
+  void Swim(const ActionSpec& spec);
+  void Violin(const ActionSpec& spec);
+  void CarryBox(const ActionSpec& spec);
+  void ClimbLadder(const ActionSpec& spec);
+
+  BodyShape body_;
+  double half_width_;
+  Rng rng_;
+  double rest_height_;
+  std::vector<PoseFrame> frames_;
+  std::vector<Flight> flights_;
+  Vector3d foot_position_[2];
+  double foot_yaw_[2];
+  double heading_ = 0.0;
+};
+
+}  // namespace rfb::motion::corpus

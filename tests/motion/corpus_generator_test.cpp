@@ -1,0 +1,278 @@
+// The embedded synthetic corpus: determinism, physical cleanliness (planted feet, no
+// penetration, ballistic flights), coverage of families and words, flags, captions, and the CLI.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "methods/motion/corpus.h"
+#include "methods/motion/corpus_captions.h"
+#include "methods/motion/dataset.h"
+#include "methods/motion/features.h"
+#include "methods/motion/npy.h"
+#include "sim/util/atomic_file.h"
+#include "tests/test_support.h"
+
+namespace rfb::motion {
+namespace {
+
+namespace fs = std::filesystem;
+using corpus::Family;
+
+const std::vector<CorpusClip>& Sample() {
+  static const std::vector<CorpusClip> clips = [] {
+    CorpusOptions options;
+    options.clips = 800;
+    options.seed = 11;
+    options.threads = 2;
+    return GenerateCorpus(options);
+  }();
+  return clips;
+}
+
+constexpr int kFeet[4] = {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot};
+
+TEST(Corpus, SameSeedGivesTheSameClipsAndThreadsDoNotMatter) {
+  const CorpusClip a = GenerateCorpusClip(5, 17), b = GenerateCorpusClip(5, 17), c = GenerateCorpusClip(6, 17);
+  EXPECT_EQ(a.joints, b.joints);
+  ASSERT_EQ(a.captions.size(), b.captions.size());
+  for (size_t i = 0; i < a.captions.size(); ++i) EXPECT_EQ(HumanML3DCaptionLine(a.captions[i]), HumanML3DCaptionLine(b.captions[i]));
+  EXPECT_FALSE(a.joints.rows() == c.joints.rows() && a.joints == c.joints);
+
+  CorpusOptions one;
+  one.clips = 30;
+  one.seed = 4;
+  CorpusOptions three = one;
+  three.threads = 3;
+  const auto x = GenerateCorpus(one), y = GenerateCorpus(three);
+  ASSERT_EQ(x.size(), y.size());
+  for (size_t i = 0; i < x.size(); ++i) {
+    EXPECT_EQ(x[i].joints, y[i].joints) << i;
+    EXPECT_EQ(x[i].category, y[i].category) << i;
+  }
+}
+
+TEST(Corpus, ClipsAreKinematicallyClean) {
+  double skate_sum = 0.0;
+  long skate_frames = 0;
+  for (const CorpusClip& clip : Sample()) {
+    const JointPositions& j = clip.joints;
+    ASSERT_GE(j.rows(), 40) << clip.id;
+    ASSERT_LE(j.rows(), 200) << clip.id;
+    EXPECT_EQ(clip.diagnostics.leg_targets_out_of_reach, 0) << clip.id;
+    // Rigid bones.
+    for (int joint = 1; joint < kNumJoints; ++joint) {
+      const double rest = (JointAt(j, 0, joint) - JointAt(j, 0, kParents[joint])).norm();
+      for (int t = 1; t < j.rows(); ++t) {
+        ASSERT_NEAR((JointAt(j, t, joint) - JointAt(j, t, kParents[joint])).norm(), rest, 1e-9) << clip.id;
+      }
+    }
+    // Penetrate = 0: no foot joint below the floor, ever.
+    for (int t = 0; t < j.rows(); ++t)
+      for (int f : kFeet) ASSERT_GE(JointAt(j, t, f).y(), -1e-12) << clip.id << " frame " << t;
+    // Planted feet do not move: a foot joint resting at its standing height (ankle 6 cm x body
+    // scale, ball of the foot 1 cm x scale) in two frames has not moved at all.
+    const double ankle = 0.06 * clip.body_scale, ball = 0.01 * clip.body_scale;
+    for (int t = 1; t < j.rows(); ++t) {
+      for (int f : kFeet) {
+        const double rest = (f == kLeftAnkle || f == kRightAnkle) ? ankle : ball;
+        const Eigen::Vector3d a = JointAt(j, t - 1, f), b = JointAt(j, t, f);
+        if (std::abs(a.y() - rest) < 1e-9 && std::abs(b.y() - rest) < 1e-9) {
+          ASSERT_LT((b - a).norm(), 1e-9) << clip.id << " frame " << t << " joint " << f;
+        }
+        // PhysDiff-style skate: horizontal motion of a foot joint near the floor (<= 5 cm above
+        // its standing height) in both frames.
+        if (a.y() <= rest + 0.05 && b.y() <= rest + 0.05) {
+          skate_sum += std::hypot(b.x() - a.x(), b.z() - a.z());
+        }
+      }
+      ++skate_frames;
+    }
+  }
+  const double skate_mm = 1000.0 * skate_sum / (4.0 * skate_frames);
+  std::printf("synthetic corpus skate (foot joints within 5 cm of the floor): %.3f mm/frame over %ld frames\n", skate_mm,
+              skate_frames);
+  EXPECT_LT(skate_mm, 2.0);
+}
+
+TEST(Corpus, FlightPhasesAreBallistic) {
+  int flights = 0, run_flights = 0, jump_flights = 0;
+  for (const CorpusClip& clip : Sample()) {
+    for (const corpus::Flight& flight : clip.flights) {
+      ASSERT_GE(flight.landing - flight.takeoff, 2) << clip.id;
+      ++flights;
+      for (const auto& action : clip.actions) {
+        if (action.family == Family::kRun || action.family == Family::kJog) ++run_flights;
+        if (action.family == Family::kJumpInPlace || action.family == Family::kJumpForward) ++jump_flights;
+      }
+      // Pelvis acceleration over every frame strictly inside the flight: -g vertically, zero
+      // horizontally (finite differences of the 20 fps samples; exact for a parabola).
+      for (int t = flight.takeoff + 1; t < flight.landing; ++t) {
+        const Eigen::Vector3d acceleration =
+            (JointAt(clip.joints, t + 1, kPelvis) - 2.0 * JointAt(clip.joints, t, kPelvis) + JointAt(clip.joints, t - 1, kPelvis)) *
+            400.0;
+        ASSERT_NEAR(acceleration.y(), -9.81, 1e-6) << clip.id << " frame " << t;
+        ASSERT_NEAR(acceleration.x(), 0.0, 1e-6) << clip.id << " frame " << t;
+        ASSERT_NEAR(acceleration.z(), 0.0, 1e-6) << clip.id << " frame " << t;
+        // Nothing touches the floor in flight.
+        for (int f : kFeet) ASSERT_GT(JointAt(clip.joints, t, f).y(), 0.0) << clip.id;
+      }
+    }
+  }
+  EXPECT_GT(flights, 100);
+  EXPECT_GT(run_flights, 10);
+  EXPECT_GT(jump_flights, 10);
+}
+
+TEST(Corpus, FamiliesWordsAndFlags) {
+  std::set<Family> families;
+  std::set<std::string> words;
+  int flagged = 0, composites = 0;
+  for (const CorpusClip& clip : Sample()) {
+    for (const auto& action : clip.actions) families.insert(action.family);
+    for (const TaggedCaption& caption : clip.captions)
+      for (const CaptionWord& word : caption)
+        if (word.pos != "PUNCT") words.insert(word.text);
+    if (clip.actions.size() > 1) {
+      ++composites;
+      EXPECT_EQ(clip.category, "composite");
+      EXPECT_LE(clip.actions.size(), 3u);
+      EXPECT_EQ(clip.flag, "grounded");
+    }
+    if (clip.flag != "grounded") {
+      ++flagged;
+      ASSERT_EQ(clip.actions.size(), 1u);
+      EXPECT_TRUE(corpus::IsFlaggedFamily(clip.actions[0].family));
+      EXPECT_EQ(clip.category, corpus::FamilyName(clip.actions[0].family));
+      // The caption names the activity (what a caption-based filter looks for).
+      for (const TaggedCaption& caption : clip.captions) {
+        const std::string text = CaptionText(caption);
+        const bool named = text.find("violin") != std::string::npos || text.find("swim") != std::string::npos ||
+                           text.find("breaststroke") != std::string::npos || text.find("ladder") != std::string::npos ||
+                           text.find("box") != std::string::npos || text.find("package") != std::string::npos ||
+                           text.find("carr") != std::string::npos;
+        EXPECT_TRUE(named) << text;
+      }
+    } else {
+      EXPECT_FALSE(clip.actions.size() == 1 && corpus::IsFlaggedFamily(clip.actions[0].family));
+    }
+  }
+  EXPECT_GE(families.size(), 25u);
+  EXPECT_EQ(families.size(), static_cast<size_t>(Family::kCount));
+  EXPECT_GE(words.size(), 300u);
+  const double flagged_fraction = static_cast<double>(flagged) / Sample().size();
+  EXPECT_GT(flagged_fraction, 0.06);
+  EXPECT_LT(flagged_fraction, 0.14);
+  EXPECT_GT(composites, 150);
+  std::printf("synthetic corpus sample: %zu families, %zu distinct words, %.1f%% flagged, %d composites of %zu\n",
+              families.size(), words.size(), 100.0 * flagged_fraction, composites, Sample().size());
+}
+
+TEST(Corpus, CaptionsAreDistinctTaggedAndParse) {
+  const auto& tags = CaptionPosTags();
+  for (size_t i = 0; i < 200; ++i) {
+    const CorpusClip& clip = Sample()[i];
+    ASSERT_EQ(clip.captions.size(), 3u) << clip.id;
+    std::set<std::string> texts;
+    std::string file;
+    for (const TaggedCaption& caption : clip.captions) {
+      texts.insert(CaptionText(caption));
+      for (const CaptionWord& word : caption) {
+        EXPECT_NE(std::find(tags.begin(), tags.end(), word.pos), tags.end()) << word.text << "/" << word.pos;
+      }
+      file += HumanML3DCaptionLine(caption) + "\n";
+    }
+    EXPECT_EQ(texts.size(), 3u) << clip.id;
+    const std::vector<Caption> parsed = ParseCaptions(file, "texts/" + clip.id + ".txt");
+    ASSERT_EQ(parsed.size(), 3u);
+    for (size_t c = 0; c < 3; ++c) {
+      EXPECT_EQ(parsed[c].text, CaptionText(clip.captions[c]));
+      EXPECT_TRUE(parsed[c].WholeClip());
+      EXPECT_EQ(FormatCaptionLine(parsed[c]), HumanML3DCaptionLine(clip.captions[c]));
+    }
+  }
+  // Every template of every family expands with lexicon words only.
+  for (int f = 0; f < static_cast<int>(Family::kCount); ++f) {
+    corpus::ActionSpec action;
+    action.family = static_cast<Family>(f);
+    for (int variant = 0; variant < 3; ++variant) {
+      action.variant = variant;
+      EXPECT_FALSE(corpus::GrammarVocabulary({action}).empty());
+    }
+  }
+}
+
+TEST(Corpus, RoundTripThroughFeatures) {
+  double worst = 0.0, worst_float32 = 0.0;
+  for (size_t i = 0; i < 120; ++i) {
+    const ProcessedMotion processed = ProcessJoints(Sample()[i].joints);
+    const JointPositions expected = processed.global_positions.topRows(processed.features.rows());
+    worst = std::max(worst, (JointsFromFeatures(processed.features) - expected).cwiseAbs().maxCoeff());
+    const Features stored = MatrixFromNpy(NpyFromMatrix(processed.features, NpyDType::kFloat32));
+    worst_float32 = std::max(worst_float32, (JointsFromFeatures(stored) - expected).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst_float32, 1e-4);
+  std::printf("synthetic round trip joints -> features -> joints: max %.3g m (float64), %.3g m (float32)\n", worst,
+              worst_float32);
+}
+
+TEST(Corpus, SplitsAreSeededAndDisjoint) {
+  std::vector<std::string> ids;
+  for (int i = 0; i < 1000; ++i) ids.push_back(std::to_string(100000 + i));
+  const DatasetSplits a = CorpusSplits(ids, 3, 0.8, 0.05), b = CorpusSplits(ids, 3, 0.8, 0.05), c = CorpusSplits(ids, 4, 0.8, 0.05);
+  EXPECT_EQ(a.train, b.train);
+  EXPECT_NE(a.train, c.train);
+  EXPECT_EQ(a.train.size(), 800u);
+  EXPECT_EQ(a.val.size(), 50u);
+  EXPECT_EQ(a.test.size(), 150u);
+  std::set<std::string> all(a.train.begin(), a.train.end());
+  all.insert(a.val.begin(), a.val.end());
+  all.insert(a.test.begin(), a.test.end());
+  EXPECT_EQ(all.size(), 1000u);
+}
+
+TEST(CorpusCli, MakeIsByteIdenticalAndLoadable) {
+  const std::string dir = test::TempDir();
+  const test::CliResult first = test::RunCli("corpus make --clips 24 --seed 9 --out " + dir + "/a");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_NE(first.output.find("corpus: generate"), std::string::npos) << first.output;
+  const test::CliResult second = test::RunCli("corpus make --clips 24 --seed 9 --threads 2 --out " + dir + "/b");
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  int files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(dir + "/a")) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path relative = fs::relative(entry.path(), dir + "/a");
+    ASSERT_TRUE(fs::exists(fs::path(dir + "/b") / relative)) << relative;
+    EXPECT_EQ(ReadFileToString(entry.path().string()), ReadFileToString((fs::path(dir + "/b") / relative).string())) << relative;
+    ++files;
+  }
+  EXPECT_EQ(files, 3 * 24 + 9);  // 3 per clip; Mean, Std, 5 splits, categories, corpus.json
+
+  const Dataset dataset = LoadHumanML3D(dir + "/a");
+  ASSERT_EQ(dataset.clips.size(), 24u);
+  for (const MotionClip& clip : dataset.clips) {
+    EXPECT_EQ(clip.captions.size(), 3u);
+    EXPECT_FALSE(clip.category.empty());
+    EXPECT_EQ(clip.features.cols(), kHumanML3DFeatureDim);
+  }
+  const auto meta = nlohmann::json::parse(ReadFileToString(dir + "/a/corpus.json"));
+  ASSERT_EQ(meta["clips_meta"].size(), 24u);
+  std::set<std::string> flagged;
+  for (const auto& id : meta["flagged"]) flagged.insert(id.get<std::string>());
+  for (const auto& clip : meta["clips_meta"]) {
+    EXPECT_EQ(flagged.count(clip["id"].get<std::string>()) == 1, clip["flag"].get<std::string>() != "grounded");
+    EXPECT_EQ(dataset.Find(clip["id"].get<std::string>())->category, clip["category"].get<std::string>());
+  }
+
+  EXPECT_EQ(test::RunCli("corpus make --clips 5 --out " + dir + "/a").exit_code, 2);  // exists
+  EXPECT_EQ(test::RunCli("corpus make --clips 0 --out " + dir + "/c").exit_code, 2);
+  EXPECT_EQ(test::RunCli("corpus make --clips 5").exit_code, 2);  // no --out
+}
+
+}  // namespace
+}  // namespace rfb::motion
