@@ -63,11 +63,13 @@ struct CompilerSettings {
   bool fitaabb = false;
 };
 
-// An element's orientation as MuJoCo keeps it: the quat attribute, overridden at compile time by
-// an alternative (axisangle, xyaxes, zaxis, euler) when one was given (also from a default).
+// An element's orientation as MuJoCo keeps it: the quat attribute and each alternative
+// separately (already turned into quaternions). At compile time the alternatives override the
+// quat in the order axisangle, xyaxes, zaxis, euler, the last one defined winning; one inherited
+// from a default class counts too (MuJoCo's behaviour).
 struct Orientation {
   Quat quat = Quat::Identity();  // raw, normalised when resolved
-  std::optional<Quat> alternative;
+  std::optional<Quat> axisangle, xyaxes, zaxis, euler;
 };
 
 struct JointSpec {
@@ -184,6 +186,7 @@ class Importer {
   void ReadDefaults(const XMLElement* e, int parent_class, bool top_level);
   void ReadAssets(const XMLElement* e);
   void ReadMesh(const XMLElement* e);
+  void CountMeshFileUses();
   // Bodies: the body element, what it holds, and its mass properties.
   struct PendingGeom {
     GeomSpec spec;
@@ -259,6 +262,7 @@ class Importer {
   std::map<std::string, int> class_index_;
   std::map<std::string, MeshAsset> meshes_;
   std::map<std::string, TriangleMesh> mesh_files_;  // raw file contents, read once per load
+  std::map<std::string, int> mesh_file_uses_;       // how many mesh assets still need a file
   std::vector<int> weld_of_body_;  // MuJoCo weldid: nearest ancestor-or-self with joints
   struct PendingDampratio {
     int actuator;
@@ -289,7 +293,8 @@ int RequiredSizeCount(GeomType t) {
 }
 
 Quat Resolve(const Orientation& o, const SourceLocation& where, const char* what) {
-  if (o.alternative) return *o.alternative;
+  for (const std::optional<Quat>* alt : {&o.euler, &o.zaxis, &o.xyaxes, &o.axisangle})
+    if (*alt) return **alt;
   const double n = o.quat.norm();
   if (!(n >= kEps)) ThrowInputError(where.file, where.line, std::string(what) + " quaternion has zero length");
   return Quat(o.quat.coeffs() / n);
@@ -309,6 +314,19 @@ bool ResolveLimited(Limited flag, const double range[2], bool autolimits, const 
 
 std::string OrDefault(const std::optional<std::string>& s) { return s ? *s : std::string(); }
 
+// MuJoCo refuses two named objects of one kind with the same name.
+template <typename T>
+void CheckUniqueNames(const std::vector<T>& items, const char* kind) {
+  std::map<std::string, size_t> seen;
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (items[i].name.empty()) continue;
+    if (!seen.emplace(items[i].name, i).second)
+      ThrowInputError(items[i].source.file, items[i].source.line,
+                      std::string(kind) + " name '" + items[i].name + "' is used twice (first at " +
+                          items[seen[items[i].name]].source.ToString() + ")");
+  }
+}
+
 // --------------------------------------------------------------------------------------- Run
 
 std::vector<const XMLElement*> Importer::Sections(const char* name) {
@@ -325,6 +343,7 @@ RobotModel Importer::Run() {
   classes_.push_back(DefaultClass{"main", {}, {}, {}, {}, {}});
   class_index_["main"] = 0;
   for (const XMLElement* e : Sections("default")) ReadDefaults(e, 0, true);
+  CountMeshFileUses();
   for (const XMLElement* e : Sections("asset")) ReadAssets(e);
 
   Body world;
@@ -365,6 +384,11 @@ RobotModel Importer::Run() {
     }
   }
 
+  CheckUniqueNames(model_.bodies, "body");
+  CheckUniqueNames(model_.joints, "joint");
+  CheckUniqueNames(model_.geoms, "geom");
+  CheckUniqueNames(model_.sites, "site");
+  CheckUniqueNames(model_.actuators, "actuator");
   model_.Finalize();
   for (const PendingDampratio& d : dampratios_) {
     Actuator& act = model_.actuators[d.actuator];
@@ -477,19 +501,23 @@ void Importer::ReadOption(const XMLElement* e) {
       f.Warn("unknown element ignored");
       continue;
     }
-    // Flags that switch physics off or on: only their default values are accepted.
+    // Flags that switch parts of the physics off (or contact overrides on): defaults only.
     for (const char* on : {"constraint", "equality", "frictionloss", "limit", "contact", "passive",
-                           "spring", "damper", "gravity", "clampctrl", "actuation", "refsafe",
-                           "filterparent", "midphase", "nativeccd", "autoreset"})
+                           "spring", "damper", "gravity", "clampctrl", "actuation", "refsafe", "filterparent"})
       f.Unsupported(on, "enable");
-    for (const char* off : {"override", "energy", "fwdinv", "invdiscrete", "multiccd", "island", "sleep"})
-      f.Unsupported(off, "disable");
-    f.Ignore({"warmstart", "sensor", "sensornoise"});
-    if (f.Has("eulerdamp")) {
-      // Implicit damping in the Euler integrator (MuJoCo 3); irrelevant to the other integrators.
-      if (o.integrator == Integrator::kEuler) f.Unsupported("eulerdamp", "enable");
-      else f.Ignore({"eulerdamp"});
+    f.Unsupported("override", "disable");
+    // Implicit damping in the Euler integrator (MuJoCo 3); irrelevant to the other integrators.
+    if (o.integrator == Integrator::kEuler) f.Unsupported("eulerdamp", "enable");
+    // Numerics of the solver and collision pipeline: each backend uses its own.
+    const std::pair<const char*, const char*> numerics[] = {{"warmstart", "enable"}, {"midphase", "enable"},
+                                                            {"nativeccd", "enable"}, {"multiccd", "disable"},
+                                                            {"island", "disable"},   {"eulerdamp", "enable"}};
+    for (const auto& [flag, default_value] : numerics) {
+      auto v = f.Text(flag);
+      if (v && *v != default_value)
+        f.Warn("solver flag " + std::string(flag) + "=\"" + *v + "\" is not imported (backends use their own)");
     }
+    f.Ignore({"energy", "fwdinv", "invdiscrete", "sensor", "sensornoise", "autoreset", "sleep"});
     f.Finish();
   }
 }
@@ -570,7 +598,7 @@ void Importer::ReadOrientation(Attributes& a, Orientation& o, bool allow_fulline
     Vec3 axis(aa[0], aa[1], aa[2]);
     if (NormalizeInPlace(axis) < kEps) a.Fail("attribute 'axisangle': axis too small");
     const double angle = compiler_.degree ? aa[3] / 180.0 * kPi : aa[3];
-    o.alternative = QuatFromAxisAngle(axis, angle);
+    o.axisangle = QuatFromAxisAngle(axis, angle);
   }
   double xy[6];
   if (a.Numbers("xyaxes", xy, 6)) {
@@ -580,18 +608,18 @@ void Importer::ReadOrientation(Attributes& a, Orientation& o, bool allow_fulline
     if (NormalizeInPlace(y) < kEps) a.Fail("attribute 'xyaxes': y axis too small or parallel to x");
     Vec3 z = x.cross(y);
     if (NormalizeInPlace(z) < kEps) a.Fail("attribute 'xyaxes': cross(x, y) too small");
-    o.alternative = QuatFromFrame(x, y, z);
+    o.xyaxes = QuatFromFrame(x, y, z);
   }
   Vec3 zaxis;
   if (a.Vector3("zaxis", &zaxis)) {
     if (zaxis.norm() < kEps) a.Fail("attribute 'zaxis': too small");
-    o.alternative = QuatFromZAxis(zaxis);
+    o.zaxis = QuatFromZAxis(zaxis);
   }
   double euler[3];
   if (a.Numbers("euler", euler, 3)) {
     if (compiler_.degree)
       for (double& v : euler) v = v / 180.0 * kPi;
-    o.alternative = QuatFromEuler(euler, compiler_.eulerseq);
+    o.euler = QuatFromEuler(euler, compiler_.eulerseq);
   }
   if (allow_fullinertia) {
     double f[6];
@@ -774,6 +802,12 @@ void Importer::ReadAssets(const XMLElement* e) {
   }
 }
 
+void Importer::CountMeshFileUses() {
+  for (const XMLElement* asset : Sections("asset"))
+    for (const XMLElement* e : files_.Children(asset))
+      if (std::strcmp(e->Name(), "mesh") == 0 && e->Attribute("file")) ++mesh_file_uses_[ResolveMeshPath(e->Attribute("file"))];
+}
+
 void Importer::ReadMesh(const XMLElement* e) {
   Attributes a = Attrs(e);
   const int cls = ClassOf(a, 0);
@@ -805,7 +839,13 @@ void Importer::ReadMesh(const XMLElement* e) {
         a.Fail("mesh '" + *name + "': " + err.what());
       }
     }
-    triangles = cached->second;
+    // Compiling changes the vertices: the last asset that uses a file takes it, others copy.
+    if (--mesh_file_uses_[resolved] <= 0) {
+      triangles = std::move(cached->second);
+      mesh_files_.erase(cached);
+    } else {
+      triangles = cached->second;
+    }
   } else if (vertex) {
     if (!face || face->empty()) a.Fail("a mesh given by vertices also needs faces (convex hulls are not computed)");
     if (vertex->size() % 3 || vertex->size() < 12) a.Fail("attribute 'vertex': needs at least 4 vertices of 3 numbers");

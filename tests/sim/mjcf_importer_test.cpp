@@ -449,6 +449,25 @@ TEST(MjcfWarnings, PhysicsThatIsNotUnderstoodIsAnError) {
                              R"(<option density="0"><flag gravity="enable"/></option>)")));
 }
 
+TEST(MjcfModel, NamesAreUniquePerKindAsInMujoco) {
+  EXPECT_THROW(Parse(Wrap(R"(<body name="a"><joint name="j"/><geom size="1"/></body>
+                             <body name="b"><joint name="j"/><geom size="1"/></body>)")),
+               InputError);
+  // The same name for a body and a geom is fine.
+  EXPECT_NO_THROW(Parse(Wrap(R"(<body name="a"><joint/><geom name="a" size="1"/></body>)")));
+}
+
+TEST(MjcfModel, DefaultAlternativesOverrideAnElementQuatLikeMujoco) {
+  // MuJoCo applies the orientation alternatives after quat, the last kind defined winning, and
+  // one inherited from a default counts: here the default's euler wins over both.
+  const RobotModel m = Parse(R"(<mujoco><default><geom type="box" size="0.1 0.2 0.3" euler="0 0 90"/></default>
+      <worldbody><body><freejoint/><geom name="q" quat="0 1 0 0"/><geom name="aa" axisangle="1 0 0 90"/></body>
+      </worldbody></mujoco>)");
+  const Quat z90(Eigen::AngleAxisd(kPi / 2, Vec3::UnitZ()));
+  EXPECT_LT(QuatDistance(m.geoms[m.FindGeom("q")].quat, z90), 1e-15);
+  EXPECT_LT(QuatDistance(m.geoms[m.FindGeom("aa")].quat, z90), 1e-15);
+}
+
 TEST(MjcfInclude, RelativeToTheMainFileAndNested) {
   const RobotModel m = LoadMjcf(test::SourcePath("tests/data/mjcf/include_main.xml"));
   EXPECT_GE(m.FindBody("included_arm"), 0);
