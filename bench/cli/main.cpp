@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   CLI::App app{"rfb: RoboForge Bench, text-guided humanoid whole-body control benchmarks"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "rfb 0.1.0");
+  rfb::cli::AddSimCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
