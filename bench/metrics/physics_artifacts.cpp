@@ -9,6 +9,7 @@ namespace rfb::metrics {
 namespace {
 
 constexpr double kMmPerM = 1000.0;
+constexpr double kRoundOffM = 1e-9;
 
 Eigen::VectorXd LowestSoleHeight(const PointTrajectories& positions, const PhysicsArtifactOptions& options) {
   if (options.feet.points.empty()) throw std::invalid_argument("physics artifacts need at least one foot point");
@@ -23,8 +24,9 @@ void CheckSameFeet(Eigen::Index a, Eigen::Index b, const char* what) {
 
 double PenetrateMm(const PointTrajectories& positions, const PhysicsArtifactOptions& options) {
   if (positions.rows() == 0) return 0.0;
-  const Eigen::VectorXd lowest = LowestSoleHeight(positions, options);
-  return kMmPerM * (-lowest.array()).max(0.0).mean();
+  const Eigen::VectorXd depth = -LowestSoleHeight(positions, options);
+  // Depths below 1 nm are round-off of (joint height - sole offset), not penetration.
+  return kMmPerM * (depth.array() > kRoundOffM).select(depth.array(), 0.0).mean();
 }
 
 double FloatMm(const PointTrajectories& positions, const PhysicsArtifactOptions& options) {

@@ -10,7 +10,7 @@
 // compare effects, not absolute values.
 //
 //   Penetrate = mean over frames of the depth of the lowest sole point below the floor
-//               (0 in frames where it is not below).
+//               (0 in frames where it is not below; depths under 1 nm are round-off and count 0).
 //   Float     = mean over frames of the height of the lowest sole point when that height is
 //               above the tolerance (0 otherwise). Flight phases count as floating, as in PhysDiff.
 //   Skate     = mean over consecutive frame pairs of the mean horizontal displacement of the

@@ -62,6 +62,12 @@ TEST(PhysicsArtifacts, FootSunkTwoCentimetresForTenFrames) {
   // Entering and leaving the floor are vertical moves: no horizontal skate.
   EXPECT_EQ(SkateMm(p), 0.0);
   EXPECT_NEAR(PenetrateMm(ToZUp(p), ZUpOptions()), 4.0, 1e-9);
+  // Round-off below 1 nm is not penetration; 1 micrometre is.
+  PointTrajectories q = Standing(10);
+  AddHeight(q, 3, 10, -1e-12);
+  EXPECT_EQ(PenetrateMm(q), 0.0);
+  AddHeight(q, 4, 10, -1e-6);
+  EXPECT_NEAR(PenetrateMm(q), 1e-3 / 10, 1e-12);
 }
 
 TEST(PhysicsArtifacts, SlidingStanceFoot) {
