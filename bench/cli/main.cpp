@@ -19,7 +19,9 @@ int main(int argc, char** argv) {
   CLI::App app{"rfb: RoboForge Bench, text-guided humanoid whole-body control benchmarks"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "rfb 0.1.0");
+  rfb::cli::AddModelCommands(app);
   rfb::cli::AddSimCommands(app);
+  rfb::cli::AddMotionCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -232,8 +232,11 @@ class MjcfConverter {
   }
 
  private:
-  void Note(const XMLElement* element, const std::string& change) {
-    out_->changes.push_back({Describe(element), change});
+  void Note(const std::string& kind, const XMLElement* element, const std::string& change) {
+    out_->changes.push_back({kind, Describe(element), change});
+  }
+  void Note(const std::string& kind, const std::string& where, const std::string& change) {
+    out_->changes.push_back({kind, where, change});
   }
 
   void InlineIncludes(XMLElement* element, std::vector<std::string>* stack) {
@@ -266,7 +269,7 @@ class MjcfConverter {
           else
             element->InsertFirstChild(copy);
         }
-        Note(child, std::string("inlined '") + file + "'");
+        Note("include", child, std::string("inlined '") + file + "'");
         element->DeleteChild(child);
       } else {
         InlineIncludes(child, stack);
@@ -301,7 +304,7 @@ class MjcfConverter {
         if (!c->Attribute("texturedir")) c->SetAttribute("texturedir", assetdir);
         has_meshdir = has_texturedir = true;
         c->DeleteAttribute("assetdir");
-        Note(c, "assetdir -> meshdir and texturedir");
+        Note("assetdir", c, "assetdir -> meshdir and texturedir");
       }
     }
     if (!first) {
@@ -312,7 +315,7 @@ class MjcfConverter {
     if (!has_autolimits) {
       first->SetAttribute("autolimits", "true");
       autolimits_ = true;
-      Note(first, "autolimits=\"true\" made explicit (MuJoCo 3 default; 2.2.2 defaults to false)");
+      Note("autolimits", first, "autolimits=\"true\" made explicit (MuJoCo 3 default; 2.2.2 defaults to false)");
     }
     const std::string dir = main_dir_.string();
     if (!has_meshdir) first->SetAttribute("meshdir", dir.c_str());
@@ -325,18 +328,18 @@ class MjcfConverter {
       if (const char* integrator = option->Attribute("integrator");
           integrator && std::strcmp(integrator, "implicitfast") == 0) {
         option->SetAttribute("integrator", "implicit");
-        Note(option, "integrator implicitfast -> implicit (2.2.2 has no implicitfast)");
+        Note("integrator", option, "integrator implicitfast -> implicit (2.2.2 has no implicitfast)");
       }
       for (const std::string& attribute : kMujoco3OptionAttributes)
         if (option->Attribute(attribute.c_str())) {
           option->DeleteAttribute(attribute.c_str());
-          Note(option, "dropped solver option '" + attribute + "' (not in 2.2.2; no effect on the checked quantities)");
+          Note("solver option", option, "dropped solver option '" + attribute + "' (not in 2.2.2; no effect on the checked quantities)");
         }
       for (XMLElement* flag = option->FirstChildElement("flag"); flag; flag = flag->NextSiblingElement("flag"))
         for (const std::string& name : kMujoco3Flags)
           if (flag->Attribute(name.c_str())) {
             flag->DeleteAttribute(name.c_str());
-            Note(flag, "dropped flag '" + name + "' (not in 2.2.2; no effect on the checked quantities)");
+            Note("flag", flag, "dropped flag '" + name + "' (not in 2.2.2; no effect on the checked quantities)");
           }
     }
   }
@@ -404,24 +407,25 @@ class MjcfConverter {
         if (!joint->Attribute(attribute)) continue;
         joint->DeleteAttribute(attribute);
         if (std::strcmp(attribute, "actuatorfrcrange") == 0 && (!name || !actuators_per_joint.count(name)))
-          Note(joint, "dropped actuatorfrcrange: no actuator drives this joint");
+          Note("actuatorfrcrange", joint, "dropped actuatorfrcrange: no actuator drives this joint");
         if (std::strcmp(attribute, "actuatorgravcomp") == 0)
-          Note(joint, "dropped actuatorgravcomp (not in 2.2.2; no effect on the checked quantities)");
+          Note("actuatorgravcomp", joint, "dropped actuatorgravcomp (not in 2.2.2; no effect on the checked quantities)");
       }
     }
     for (const char* attribute : {"actuatorfrcrange", "actuatorfrclimited", "actuatorgravcomp"})
       for (XMLElement* d : defaults_.RemoveFromDefaults("joint", attribute))
-        Note(d, std::string("removed default '") + attribute + "' (applied to the actuators instead)");
+        Note("default", d, std::string("removed default '") + attribute + "' (applied to the actuators instead)");
     for (const std::string& tag : kActuatorTags)
       for (const char* attribute : {"inheritrange", "dampratio"})
         for (XMLElement* d : defaults_.RemoveFromDefaults(tag, attribute))
-          Note(d, std::string("removed default '") + attribute + "' (made explicit on each actuator)");
+          Note("default", d, std::string("removed default '") + attribute + "' (made explicit on each actuator)");
     ConvertPositionKvDefaults(root);
   }
 
   void FixActuator(XMLElement* actuator, const std::map<std::string, JointInfo>& joints,
                    const std::map<std::string, int>& actuators_per_joint) {
     const std::string tag = actuator->Name();
+    const std::string where = Describe(actuator);  // before any renaming
     const char* joint_name = actuator->Attribute("joint");
     const JointInfo* joint = nullptr;
     if (joint_name) {
@@ -452,7 +456,7 @@ class MjcfConverter {
       if (actuators_per_joint.at(joint_name) > 1)
         change += "; NOTE: " + std::to_string(actuators_per_joint.at(joint_name)) +
                   " actuators share this joint, so the per-actuator limit only approximates the joint limit";
-      Note(actuator, change);
+      Note("actuatorfrcrange", where, change);
     }
     if (tag != "position") return;
     // inheritrange: ctrlrange = centre +- inheritrange * half the joint range.
@@ -462,7 +466,7 @@ class MjcfConverter {
       const double half = 0.5 * (joint->range[1] - joint->range[0]) * *inherit;
       actuator->SetAttribute("ctrlrange", FormatNumbers({centre - half, centre + half}).c_str());
       actuator->SetAttribute("ctrllimited", "true");
-      Note(actuator, "inheritrange " + FormatNumber(*inherit) + " -> ctrlrange " +
+      Note("inheritrange", where, "inheritrange " + FormatNumber(*inherit) + " -> ctrlrange " +
                          FormatNumbers({centre - half, centre + half}));
     }
     actuator->DeleteAttribute("inheritrange");
@@ -473,7 +477,7 @@ class MjcfConverter {
     actuator->DeleteAttribute("kv");
     if (damp_ratio && *damp_ratio > 0) {
       if (!joint_name) FailAt(actuator, "dampratio is supported for joint actuators only");
-      damp_ratio_actuators_.push_back({Describe(actuator), actuator->Attribute("name") ? actuator->Attribute("name") : "",
+      damp_ratio_actuators_.push_back({where, actuator->Attribute("name") ? actuator->Attribute("name") : "",
                                        kp, *damp_ratio, gear[0]});
     }
     if (kv != 0 || (damp_ratio && *damp_ratio > 0)) {
@@ -484,7 +488,7 @@ class MjcfConverter {
       actuator->SetAttribute("biastype", "affine");
       actuator->SetAttribute("gainprm", FormatNumber(kp).c_str());
       actuator->SetAttribute("biasprm", FormatNumbers({0.0, -kp, -kv}).c_str());
-      if (!damp_ratio) Note(actuator, "position kp " + FormatNumber(kp) + " kv " + FormatNumber(kv) +
+      if (!damp_ratio) Note("position kv", where, "position kp " + FormatNumber(kp) + " kv " + FormatNumber(kv) +
                                           " -> general (gainprm kp, biasprm 0 -kp -kv)");
     }
   }
@@ -492,7 +496,7 @@ class MjcfConverter {
   // A kv in a <position> default is not 2.2.2 syntax either; it was folded into each actuator.
   void ConvertPositionKvDefaults(XMLElement*) {
     for (XMLElement* d : defaults_.RemoveFromDefaults("position", "kv"))
-      Note(d, "removed default 'kv' (made explicit on each actuator)");
+      Note("default", d, "removed default 'kv' (made explicit on each actuator)");
   }
 
   void FixSensors(XMLElement* root) {
@@ -501,7 +505,7 @@ class MjcfConverter {
       for (XMLElement* s = section->FirstChildElement(); s;) {
         XMLElement* next = s->NextSiblingElement();
         if (!kMujoco222Sensors.count(s->Name())) {
-          Note(s, "dropped sensor (type not in 2.2.2; sensors are not part of the checks)");
+          Note("sensor", s, "dropped sensor (type not in 2.2.2; sensors are not part of the checks)");
           section->DeleteChild(s);
         }
         s = next;
@@ -512,7 +516,10 @@ class MjcfConverter {
   void ResolveDampRatios() {
     MjModelPtr model = CompileMujocoText(out_->xml, path_);
     MjDataPtr data(mj_makeData(model.get()));
-    mj_forward(model.get(), data.get());
+    // Position-dependent stages only (no collision detection): M at qpos0.
+    mj_kinematics(model.get(), data.get());
+    mj_comPos(model.get(), data.get());
+    mj_crb(model.get(), data.get());
     XMLDocument doc;
     doc.Parse(out_->xml.c_str());
     for (const DampRatio& d : damp_ratio_actuators_) {
@@ -528,7 +535,7 @@ class MjcfConverter {
         for (XMLElement* a = section->FirstChildElement(); a; a = a->NextSiblingElement())
           if (a->Attribute("name") && d.name == a->Attribute("name"))
             a->SetAttribute("biasprm", FormatNumbers({0.0, -d.kp, -kv}).c_str());
-      out_->changes.push_back({d.where, "dampratio " + FormatNumber(d.damp_ratio) + " -> kv " + FormatNumber(kv) +
+      out_->changes.push_back({"dampratio", d.where, "dampratio " + FormatNumber(d.damp_ratio) + " -> kv " + FormatNumber(kv) +
                                             " (M0 " + FormatNumber(m0) + " at qpos0 from MuJoCo 2.2.2)"});
     }
     tinyxml2::XMLPrinter printer;
@@ -597,7 +604,7 @@ void ConvertUrdf(const std::string& path, const CompatOptions& options, CompatMo
     joint->InsertNewChildElement("parent")->SetAttribute("link", "world");
     joint->InsertNewChildElement("child")->SetAttribute("link", root_link);
     robot->InsertEndChild(joint);
-    out->changes.push_back({path, std::string("floating base: link 'world' and floating joint '") +
+    out->changes.push_back({"floating base", path, std::string("floating base: link 'world' and floating joint '") +
                                       options.urdf_floating_joint_name + "' to root link '" + root_link + "'"});
   }
   tinyxml2::XMLPrinter printer;

@@ -29,6 +29,7 @@
 namespace rfb::sim {
 
 struct CompatChange {
+  std::string kind;     // short key for summaries: "actuatorfrcrange", "sensor", "integrator", ...
   std::string where;    // "file.xml:120 joint 'left_knee_joint'"
   std::string change;   // what was done, in words
 };

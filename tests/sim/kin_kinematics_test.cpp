@@ -140,7 +140,9 @@ MujocoComparison CompareWithMujoco(const mjModel& mj, int configurations) {
   for (int c = 0; c < configurations; ++c) {
     const VecX q = sampler.Sample();
     for (int i = 0; i < mj.nq; ++i) data->qpos[i] = q[i];
-    mj_forward(&mj, data.get());
+    mj_kinematics(&mj, data.get());
+    mj_comPos(&mj, data.get());
+    mj_crb(&mj, data.get());
     kin.ComputeForward(q);
     for (int b = 0; b < mj.nbody; ++b) {
       const Vec3 mj_pos(data->xpos[3 * b], data->xpos[3 * b + 1], data->xpos[3 * b + 2]);
