@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "sim/env/parity_scenarios.h"
 #include "sim/util/error.h"
@@ -121,7 +122,7 @@ TEST(ParityScenarios, FailuresAreDetected) {
 
 #if __has_include("sim/mjcf/mjcf_importer.h")
 // The real models, short horizons (the CLI runs the full ones).
-void RunOnFile(const std::string& path) {
+void RunOnFile(const std::string& path, const std::vector<std::string>& ids = ParityScenarioIds()) {
   const RobotModel model = LoadMjcf(path);
   ParityOptions p;
   p.engines = BuiltEngines();
@@ -136,10 +137,27 @@ void RunOnFile(const std::string& path) {
   p.spin_dts = {0.005};
   p.limits_seconds = 0.5;
   p.determinism_seconds = 0.3;
-  for (const std::string& id : ParityScenarioIds()) {
+  for (const std::string& id : ids) {
     const ScenarioResult r = RunParityScenario(id, model, p);
     EXPECT_TRUE(r.passed) << path << "\n" << Describe(r);
   }
+}
+
+TEST(ParityCli, JsonReportAndExitCodes) {
+  const std::string path = test::SourcePath("data/robots/g1/g1_29dof.xml");
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+  const test::CliResult run = test::RunCli("sim parity --quick --json --scenario limits --scenario determinism --model " + path);
+  const auto report = nlohmann::json::parse(run.output.substr(run.output.find('{')));
+  ASSERT_EQ(report["scenarios"].size(), 2u);
+  EXPECT_EQ(report["scenarios"][0]["id"], "limits");
+  EXPECT_TRUE(report["scenarios"][0]["metrics"].contains("mujoco.limit_violations"));
+  const bool all_built = EngineAvailable(Engine::kBullet) && EngineAvailable(Engine::kMuJoCo);
+  EXPECT_EQ(run.exit_code, report["passed"].get<bool>() ? 0 : 1) << run.output;
+  if (!all_built) {
+    EXPECT_FALSE(report["passed"].get<bool>());
+  }
+  EXPECT_EQ(test::RunCli("sim parity --model /no/such/model.xml").exit_code, 2);
+  EXPECT_EQ(test::RunCli("sim parity --scenario nonsense --model " + path).exit_code, 2);
 }
 
 TEST(ParityScenarios, ProjectG1) {
@@ -155,7 +173,9 @@ TEST(ParityScenarios, MjlabCapsuleG1) {
 
 TEST(ParityScenarios, UnitreeMeshG1) {
   RFB_REQUIRE_EXTERNAL(path, "models/unitree_g1/g1_29dof.xml");
-  RunOnFile(path);
+  // The scenarios with ground contact: what the mesh collisions (convex hulls) change. The others
+  // run without contact, where this model differs from the capsule one only in its parameters.
+  RunOnFile(path, {"drop", "stand", "determinism"});
 }
 #endif
 
