@@ -205,7 +205,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   clip.flights = std::move(result.flights);
   clip.diagnostics = result.diagnostics;
   clip.stance_height_clamps = result.stance_height_clamps;
-  clip.captions = corpus::MakeCaptions(clip.actions, rng, 3);
+  clip.captions = corpus::MakeCaptions(clip.actions, rng, 3, clip.body_scale);
   if (clip.actions.size() == 1) {
     clip.category = corpus::FamilyName(clip.actions.front().family);
     clip.flag = corpus::FlagName(clip.actions.front().family);

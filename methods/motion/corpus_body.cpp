@@ -22,8 +22,10 @@ BodyShape BodyShape::FromScale(double s) {
   b.hip_offset = s * Vector3d(0.065, -0.080, 0.0);
   b.thigh = s * 0.390;
   b.shin = s * 0.430;
-  b.ankle_height = s * 0.060;
-  b.foot_vector = s * Vector3d(0.0, -0.050, 0.136);
+  // Flat foot: the ball of the foot ("foot" joint) on the floor, as in HumanML3D where the
+  // lowest joint of a clip (a toe joint when standing) is put at y = 0; ankle 5.5 cm up.
+  b.ankle_height = s * 0.055;
+  b.foot_vector = s * Vector3d(0.0, -0.055, 0.135);
   b.spine1 = s * Vector3d(0.0, 0.125, -0.030);
   b.spine2 = s * Vector3d(0.0, 0.135, 0.025);
   b.spine3 = s * Vector3d(0.0, 0.056, 0.005);
@@ -40,7 +42,21 @@ double BodyShape::PelvisHeightForExtension(double extension) const {
   return ankle_height + extension * LegLength() - hip_offset.y();
 }
 
-Eigen::Matrix3d YawRotation(double yaw) { return Eigen::AngleAxisd(yaw, Vector3d::UnitY()).toRotationMatrix(); }
+// Written out (not via AngleAxis) so that the vertical axis is kept exactly: a flat foot's ball
+// lands on the floor at exactly y = 0, not at +-1e-17.
+Eigen::Matrix3d YawRotation(double yaw) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  Eigen::Matrix3d r;
+  r << c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c;
+  return r;
+}
+
+Eigen::Matrix3d PitchRotation(double pitch) {
+  const double c = std::cos(pitch), s = std::sin(pitch);
+  Eigen::Matrix3d r;
+  r << 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c;
+  return r;
+}
 
 Eigen::Matrix3d RotationFromVector(const Vector3d& v) {
   const double angle = v.norm();
@@ -107,7 +123,7 @@ bool SolveTwoBone(const Vector3d& root, const Vector3d& target, double a, double
   const double along = (a * a - b * b + distance * distance) / (2.0 * distance);
   const double across = std::sqrt(std::max(0.0, a * a - along * along));
   *middle = root + along * direction + across * bend;
-  *end = root + distance * direction;
+  *end = reached ? target : Vector3d(root + distance * direction);  // exactly on a reachable target
   return reached;
 }
 
@@ -145,8 +161,7 @@ Eigen::Matrix<double, 1, 3 * kNumJoints> PoseToJoints(const BodyShape& body, con
     if (!SolveTwoBone(hip, ankle_target, body.thigh, body.shin, knee_pole, &knee, &ankle) && diagnostics) {
       ++diagnostics->leg_targets_out_of_reach;
     }
-    const Eigen::Matrix3d foot_rotation =
-        YawRotation(foot.yaw) * Eigen::AngleAxisd(foot.pitch, Vector3d::UnitX()).toRotationMatrix();
+    const Eigen::Matrix3d foot_rotation = YawRotation(foot.yaw) * PitchRotation(foot.pitch);
     const Vector3d toe = ankle + foot_rotation * body.foot_vector;
     set(side == kLeft ? kLeftHip : kRightHip, hip);
     set(side == kLeft ? kLeftKnee : kRightKnee, knee);

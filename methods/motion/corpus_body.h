@@ -83,6 +83,7 @@ struct PoseFrame {
 };
 
 Eigen::Matrix3d YawRotation(double yaw);
+Eigen::Matrix3d PitchRotation(double pitch);  // about the foot's lateral axis, toe down positive
 Eigen::Matrix3d RotationFromVector(const Vector3d& rotation_vector);
 Vector3d HeadingForward(double heading);
 Vector3d HeadingLeft(double heading);

@@ -14,8 +14,10 @@ namespace rfb::motion::corpus {
 // subject's possessive pronoun. Every alternative is a valid description of the action.
 std::vector<std::string> VerbPhraseTemplates(const ActionSpec& action);
 
-// `count` distinct captions for a clip made of `actions` (performed in that order).
-std::vector<TaggedCaption> MakeCaptions(const std::vector<ActionSpec>& actions, Rng& rng, int count = 3);
+// `count` distinct captions for a clip made of `actions` (performed in that order); a body
+// scale well above or below 1 sometimes shows as "a tall person" / "a short person".
+std::vector<TaggedCaption> MakeCaptions(const std::vector<ActionSpec>& actions, Rng& rng, int count = 3,
+                                        double body_scale = 1.0);
 
 // Every caption the grammar can produce for `actions` would use only lexicon words: expands all
 // templates with every subject (used by the tests). Returns the distinct words seen.

@@ -379,6 +379,20 @@ downward ADV
 if SCONJ
 child NOUN
 nervous ADJ
+area NOUN
+easy ADJ
+star NOUN
+through ADP
+hurry NOUN
+pause NOUN
+hurrying VERB hurry
+great ADJ
+care NOUN
+seconds NOUN second
+moment NOUN
+even ADJ
+calm ADJ
+tall ADJ
 )";
 
 // Verbs whose final consonant doubles before -ing (monosyllables ending consonant-vowel-consonant).

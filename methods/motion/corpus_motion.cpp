@@ -1756,7 +1756,7 @@ ClipResult ClipBuilder::Finish() {
       foot.pitch *= Smooth((ankle.y() - body_.ankle_height - 0.01 * body_.scale) / (0.04 * body_.scale));
       // Toe down only as far as keeps the ball of the foot above the floor.
       auto toe_height = [&](double pitch) {
-        return ankle.y() + (Eigen::AngleAxisd(pitch, Vector3d::UnitX()) * body_.foot_vector).y();
+        return ankle.y() + (PitchRotation(pitch) * body_.foot_vector).y();
       };
       if (foot.pitch > 0.0 && toe_height(foot.pitch) < body_.ToeHeight()) {
         double lo = 0.0, hi = foot.pitch;

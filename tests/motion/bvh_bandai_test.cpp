@@ -7,8 +7,10 @@
 #include <cmath>
 #include <filesystem>
 
+#include "bench/metrics/physics_artifacts.h"
 #include "methods/motion/bvh.h"
 #include "methods/motion/bvh_import.h"
+#include "methods/motion/corpus.h"
 #include "methods/motion/dataset.h"
 #include "methods/motion/features.h"
 #include "methods/motion/npy.h"
@@ -140,6 +142,29 @@ TEST(BvhBandai, RoundTripThroughFeatures) {
   EXPECT_LT(worst_float32, 1e-4);
   std::printf("Bandai round trip joints -> features -> joints: max error %.3g m (float64), %.3g m (float32 files)\n",
               worst, worst_float32);
+}
+
+TEST(BvhBandai, SyntheticCorpusSkatesLessThanTheRealClips) {
+  RFB_REQUIRE_EXTERNAL(dir, kSample);
+  std::vector<metrics::ClipArtifacts> real, synthetic;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".bvh") continue;
+    const JointPositions joints = ImportBvhFile(entry.path().string()).joints;
+    const metrics::PhysicsArtifacts artifacts = metrics::ComputePhysicsArtifacts(joints);
+    EXPECT_EQ(artifacts.penetrate_mm, 0.0) << entry.path();  // the floor is the lowest foot point
+    real.push_back({artifacts, static_cast<int>(joints.rows())});
+  }
+  CorpusOptions options;
+  options.clips = 300;
+  options.seed = 2;
+  for (const CorpusClip& clip : GenerateCorpus(options)) {
+    synthetic.push_back({metrics::ComputePhysicsArtifacts(clip.joints), static_cast<int>(clip.joints.rows())});
+  }
+  const metrics::PhysicsArtifacts r = metrics::PoolArtifacts(real), s = metrics::PoolArtifacts(synthetic);
+  std::printf("Skate: Bandai %.3f mm/frame, synthetic %.3f mm/frame; Float: Bandai %.2f mm, synthetic %.2f mm\n",
+              r.skate_mm, s.skate_mm, r.float_mm, s.float_mm);
+  EXPECT_LT(s.skate_mm, 0.5 * r.skate_mm);
+  EXPECT_EQ(s.penetrate_mm, 0.0);
 }
 
 TEST(BvhBandai, CliWritesALoadableDatasetWithLabelCaptions) {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "bench/metrics/physics_artifacts.h"
 #include "methods/motion/corpus.h"
 #include "methods/motion/corpus_captions.h"
 #include "methods/motion/dataset.h"
@@ -57,8 +58,7 @@ TEST(Corpus, SameSeedGivesTheSameClipsAndThreadsDoNotMatter) {
 }
 
 TEST(Corpus, ClipsAreKinematicallyClean) {
-  double skate_sum = 0.0;
-  long skate_frames = 0;
+  std::vector<metrics::ClipArtifacts> pooled;
   for (const CorpusClip& clip : Sample()) {
     const JointPositions& j = clip.joints;
     ASSERT_GE(j.rows(), 40) << clip.id;
@@ -71,32 +71,30 @@ TEST(Corpus, ClipsAreKinematicallyClean) {
         ASSERT_NEAR((JointAt(j, t, joint) - JointAt(j, t, kParents[joint])).norm(), rest, 1e-9) << clip.id;
       }
     }
-    // Penetrate = 0: no foot joint below the floor, ever.
+    // No foot joint below the floor, ever; Penetrate (bench/metrics) exactly 0.
     for (int t = 0; t < j.rows(); ++t)
       for (int f : kFeet) ASSERT_GE(JointAt(j, t, f).y(), -1e-12) << clip.id << " frame " << t;
-    // Planted feet do not move: a foot joint resting at its standing height (ankle 6 cm x body
-    // scale, ball of the foot 1 cm x scale) in two frames has not moved at all.
-    const double ankle = 0.06 * clip.body_scale, ball = 0.01 * clip.body_scale;
+    const metrics::PhysicsArtifacts artifacts = metrics::ComputePhysicsArtifacts(j);
+    EXPECT_EQ(artifacts.penetrate_mm, 0.0) << clip.id;
+    pooled.push_back({artifacts, static_cast<int>(j.rows())});
+    // Planted feet do not move at all: a foot joint at its standing height (ankle, ball of the
+    // foot) in two consecutive frames has the same position in both.
+    const corpus::BodyShape body = corpus::BodyShape::FromScale(clip.body_scale);
     for (int t = 1; t < j.rows(); ++t) {
       for (int f : kFeet) {
-        const double rest = (f == kLeftAnkle || f == kRightAnkle) ? ankle : ball;
+        const double rest = (f == kLeftAnkle || f == kRightAnkle) ? body.ankle_height : body.ToeHeight();
         const Eigen::Vector3d a = JointAt(j, t - 1, f), b = JointAt(j, t, f);
-        if (std::abs(a.y() - rest) < 1e-9 && std::abs(b.y() - rest) < 1e-9) {
+        if (std::abs(a.y() - rest) < 1e-12 && std::abs(b.y() - rest) < 1e-12) {
           ASSERT_LT((b - a).norm(), 1e-9) << clip.id << " frame " << t << " joint " << f;
         }
-        // PhysDiff-style skate: horizontal motion of a foot joint near the floor (<= 5 cm above
-        // its standing height) in both frames.
-        if (a.y() <= rest + 0.05 && b.y() <= rest + 0.05) {
-          skate_sum += std::hypot(b.x() - a.x(), b.z() - a.z());
-        }
       }
-      ++skate_frames;
     }
   }
-  const double skate_mm = 1000.0 * skate_sum / (4.0 * skate_frames);
-  std::printf("synthetic corpus skate (foot joints within 5 cm of the floor): %.3f mm/frame over %ld frames\n", skate_mm,
-              skate_frames);
-  EXPECT_LT(skate_mm, 2.0);
+  const metrics::PhysicsArtifacts all = metrics::PoolArtifacts(pooled);
+  std::printf("synthetic corpus (%zu clips): Penetrate %.3f mm, Float %.2f mm, Skate %.3f mm/frame\n", Sample().size(),
+              all.penetrate_mm, all.float_mm, all.skate_mm);
+  EXPECT_EQ(all.penetrate_mm, 0.0);
+  EXPECT_LT(all.skate_mm, 0.5);
 }
 
 TEST(Corpus, FlightPhasesAreBallistic) {
@@ -148,14 +146,15 @@ TEST(Corpus, FamiliesWordsAndFlags) {
       ASSERT_EQ(clip.actions.size(), 1u);
       EXPECT_TRUE(corpus::IsFlaggedFamily(clip.actions[0].family));
       EXPECT_EQ(clip.category, corpus::FamilyName(clip.actions[0].family));
-      // The caption names the activity (what a caption-based filter looks for).
+      // Every caption names the activity with a word the paper's caption filter drops
+      // (dataset.h's PolicySplitOptions list: violin, swim, ladder, box, carry, ...).
+      static const std::vector<std::string> excluded = PolicySplitOptions().excluded_caption_words;
       for (const TaggedCaption& caption : clip.captions) {
-        const std::string text = CaptionText(caption);
-        const bool named = text.find("violin") != std::string::npos || text.find("swim") != std::string::npos ||
-                           text.find("breaststroke") != std::string::npos || text.find("ladder") != std::string::npos ||
-                           text.find("box") != std::string::npos || text.find("package") != std::string::npos ||
-                           text.find("carr") != std::string::npos;
-        EXPECT_TRUE(named) << text;
+        bool named = false;
+        for (const CaptionWord& word : caption) {
+          named = named || std::find(excluded.begin(), excluded.end(), word.text) != excluded.end();
+        }
+        EXPECT_TRUE(named) << CaptionText(caption);
       }
     } else {
       EXPECT_FALSE(clip.actions.size() == 1 && corpus::IsFlaggedFamily(clip.actions[0].family));
