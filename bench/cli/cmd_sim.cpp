@@ -4,6 +4,7 @@
 //     their differences and pass/fail; exit 1 when one fails.
 // rfb sim mjcf FILE --out DIR [--fixed-base] [--no-ground] [--no-self-collision]
 //     the 2.2.2-compatible MJCF the MuJoCo backend compiles for FILE, for inspection.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -92,6 +93,13 @@ void PrintReport(const sim::ParityReport& report, const std::string& pose_source
 }
 
 void RunParity(const ParityArgs& args) {
+  const std::vector<std::string>& known = sim::ParityScenarioIds();
+  for (const std::string& id : args.scenarios)
+    if (std::find(known.begin(), known.end(), id) == known.end()) {
+      std::string list;
+      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw InputError("--scenario: unknown '" + id + "' (known: " + list + ")");
+    }
   const sim::RobotModel model = LoadModel(args.model);
   sim::ParityOptions options;
   if (args.dt > 0.0) options.dt = args.dt;
