@@ -218,7 +218,7 @@ ImportedBvh ConvertBvh(const BvhClip& clip, const BvhImportOptions& options) {
     }
     CheckRig(clip, *rig);
   }
-  if (!(options.fps > 0.0)) ThrowInputError("--fps", 0, "expected a positive frame rate");
+  if (!(options.fps >= 1.0 && options.fps <= 1000.0)) ThrowInputError("--fps", 0, "expected a frame rate from 1 to 1000");
   ImportedBvh out;
   out.info.rig = rig->name;
   out.info.source_fps = clip.fps();

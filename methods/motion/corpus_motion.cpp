@@ -1771,7 +1771,8 @@ ClipResult ClipBuilder::Finish() {
 
   result.joints.resize(n, 3 * kNumJoints);
   for (int f = 0; f < n; ++f) result.joints.row(f) = PoseToJoints(body_, frames_[f], &result.diagnostics);
-  result.poses = frames_;
+  result.poses = std::move(frames_);  // the builder is finished with them
+  frames_.clear();
   result.flights = flights_;
   return result;
 }
