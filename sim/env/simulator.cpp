@@ -1,7 +1,11 @@
 #include "sim/env/simulator.h"
 
-#include "sim/bullet/bullet_simulator.h"
 #include "sim/util/error.h"
+
+#if __has_include("sim/bullet/bullet_simulator.h")
+#include "sim/bullet/bullet_simulator.h"
+#define RFB_HAVE_BULLET_BACKEND 1
+#endif
 #ifdef RFB_WITH_MUJOCO
 #include "sim/mujoco/mujoco_simulator.h"
 #endif
@@ -33,7 +37,11 @@ const char* ToString(StepStatus status) {
 
 bool EngineAvailable(Engine engine) {
   switch (engine) {
-    case Engine::kBullet: return true;  // Bullet is a required dependency
+#ifdef RFB_HAVE_BULLET_BACKEND
+    case Engine::kBullet: return true;
+#else
+    case Engine::kBullet: return false;
+#endif
 #ifdef RFB_WITH_MUJOCO
     case Engine::kMuJoCo: return true;
 #else
@@ -46,7 +54,11 @@ bool EngineAvailable(Engine engine) {
 std::unique_ptr<Simulator> MakeSimulator(Engine engine, const RobotModel& model, const SimulatorOptions& options) {
   switch (engine) {
     case Engine::kBullet:
+#ifdef RFB_HAVE_BULLET_BACKEND
       return MakeBulletSimulator(model, options);
+#else
+      throw InputError("engine 'bullet': this build has no Bullet backend");
+#endif
     case Engine::kMuJoCo:
 #ifdef RFB_WITH_MUJOCO
       return MakeMujocoSimulator(model, options);
