@@ -28,6 +28,7 @@ class SplitMix64 {
 // a ball joint uniformly random (within its cone when limited).
 class ConfigurationSampler {
  public:
+  // Keeps a reference to `model`, which must outlive the sampler.
   ConfigurationSampler(const RobotModel& model, uint64_t seed);
   VecX Sample();
   void Sample(VecX* qpos);  // no allocation when *qpos already has size nq

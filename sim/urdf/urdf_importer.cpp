@@ -5,6 +5,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -635,6 +636,12 @@ class UrdfImporter {
     if (target > 0 && own.mass >= kMinValue) {
       Body& body = model_.bodies[target];
       body.inertial = Combined(body.inertial, Transformed(own, frame));
+    } else if (target == 0 && own.mass >= kMinValue) {
+      char mass[32];
+      std::snprintf(mass, sizeof(mass), "%.6g", own.mass);
+      Warn(link_elements_.at(link_name), "link '" + link_name + "' (" + mass +
+                                             " kg) is welded to the world, so its mass is not part of the model "
+                                             "(as in MuJoCo); a floating base keeps it (UrdfOptions::floating_base, --floating-base)");
     }
     for (Geom g : geoms) {
       const Pose pose = frame * Pose{g.pos, g.quat};
