@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
@@ -202,8 +203,11 @@ class BulletSimulator final : public Simulator {
   ColliderInfo* NewInfo();
 
   StepStatus StepOnce();
+  StepStatus StepRk4();
   void ApplyTorques();
+  void AddJointForces(Tree& tree);
   bool PrepareInertia();
+  VecX SmoothAcceleration(Tree& tree);
   void AddJointRows();
   void AddContactRows();
   void AddContact(btPersistentManifold* manifold, btManifoldPoint& cp);
@@ -550,6 +554,8 @@ void BulletSimulator::Reset(const VecX& qpos, const VecX& qvel) {
     throw InputError("Reset: qvel has " + std::to_string(qvel.size()) + " entries, the model has nv = " + std::to_string(model_.nv()));
   for (Tree& tree : trees_) SetTreeState(tree, qpos, qvel);
   time_ = 0.0;
+  tau_.setZero();  // a new episode starts without a command (as the MuJoCo backend does)
+  tau_finite_ = true;
   failed_ = qpos.allFinite() && qvel.allFinite() ? StepStatus::kOk : StepStatus::kNonFinite;
   ClearContacts();
   AfterStateChange();
@@ -799,24 +805,31 @@ StepStatus BulletSimulator::CheckState() const {
   return diverged ? StepStatus::kDiverged : StepStatus::kOk;
 }
 
+// Joint torques of the command plus the passive ones at the multibody's current state:
+// damping -d qdot (with the Euler step this is the explicit half of implicit damping, the rest
+// is in K) and springs -k (q - springref).
+void BulletSimulator::AddJointForces(Tree& tree) {
+  btMultiBody& mb = *tree.mb;
+  const btScalar* v = mb.getVelocityVector();
+  for (const JointMap& jm : tree.joints) {
+    const Joint& jnt = model_.joints[jm.joint];
+    if (jm.type == JointType::kBall) {
+      const Vec3 t = jm.link_in_body.conjugate() * Vec3(tau_.segment<3>(jnt.dof_address));
+      for (int k = 0; k < 3; ++k) mb.addJointTorqueMultiDof(jm.link, k, t[k] - jnt.damping * v[jm.dof + k]);
+    } else {
+      double t = tau_[jnt.dof_address] - jnt.damping * v[jm.dof];
+      if (jnt.stiffness != 0.0) t -= jnt.stiffness * (mb.getJointPos(jm.link) + jnt.ref - jnt.springref);
+      mb.addJointTorqueMultiDof(jm.link, 0, t);
+    }
+  }
+}
+
 void BulletSimulator::ApplyTorques() {
   for (Tree& tree : trees_) {
     btMultiBody& mb = *tree.mb;
     mb.clearForcesAndTorques();  // Bullet clears them after the step only in some builds
-    const btScalar* v = mb.getVelocityVector();
-    tree.velocity_before = Eigen::Map<const VecX>(v, 6 + mb.getNumDofs());
-    for (const JointMap& jm : tree.joints) {
-      const Joint& jnt = model_.joints[jm.joint];
-      if (jm.type == JointType::kBall) {
-        const Vec3 t = jm.link_in_body.conjugate() * Vec3(tau_.segment<3>(jnt.dof_address));
-        for (int k = 0; k < 3; ++k) mb.addJointTorqueMultiDof(jm.link, k, t[k] - jnt.damping * v[jm.dof + k]);
-      } else {
-        // The explicit half of implicit damping (-D v_old); the rest is in K (PrepareInertia).
-        double t = tau_[jnt.dof_address] - jnt.damping * v[jm.dof];
-        if (jnt.stiffness != 0.0) t -= jnt.stiffness * (mb.getJointPos(jm.link) + jnt.ref - jnt.springref);
-        mb.addJointTorqueMultiDof(jm.link, 0, t);
-      }
-    }
+    tree.velocity_before = Eigen::Map<const VecX>(mb.getVelocityVector(), 6 + mb.getNumDofs());
+    AddJointForces(tree);
   }
 }
 
@@ -843,6 +856,7 @@ bool BulletSimulator::PrepareInertia() {
 StepStatus BulletSimulator::StepOnce() {
   if (failed_ != StepStatus::kOk) return failed_;
   if (!tau_finite_) return failed_ = StepStatus::kNonFinite;
+  if (model_.options.integrator == Integrator::kRK4) return StepRk4();
   ClearContacts();  // contacts are regenerated from the current state: no history
   world_->Collide(dt_);
   ApplyTorques();
@@ -854,6 +868,126 @@ StepStatus BulletSimulator::StepOnce() {
   solver_.Solve(settings_.solver_iterations, settings_.solver_residual);
   world_->IntegratePositions(dt_);
   time_ += dt_;
+  link_states_valid_ = false;
+  failed_ = CheckState();
+  return failed_;
+}
+
+namespace {
+
+// Bullet's position coordinates of a multibody in stepPositionsMultiDof's layout: base
+// world-to-base quaternion (x, y, z, w), base COM position, then each link's joint positions.
+std::vector<double> RawPositions(const btMultiBody& mb) {
+  const btQuaternion q = mb.getWorldToBaseRot();
+  const btVector3 p = mb.getBasePos();
+  std::vector<double> out = {q.x(), q.y(), q.z(), q.w(), p.x(), p.y(), p.z()};
+  for (int i = 0; i < mb.getNumLinks(); ++i) {
+    const btScalar* jp = mb.getJointPosMultiDof(i);
+    out.insert(out.end(), jp, jp + mb.getLink(i).m_posVarCount);
+  }
+  return out;
+}
+
+void SetRawPositions(btMultiBody& mb, const std::vector<double>& pq) {
+  mb.setWorldToBaseRot(btQuaternion(pq[0], pq[1], pq[2], pq[3]));
+  mb.setBasePos(btVector3(pq[4], pq[5], pq[6]));
+  const double* d = pq.data() + 7;
+  for (int i = 0; i < mb.getNumLinks(); ++i) {
+    mb.setJointPosMultiDof(i, d);
+    d += mb.getLink(i).m_posVarCount;
+  }
+}
+
+void SetVelocities(btMultiBody& mb, const VecX& v) {
+  if (!mb.hasFixedBase()) {
+    mb.setBaseOmega(btVector3(v[0], v[1], v[2]));
+    mb.setBaseVel(btVector3(v[3], v[4], v[5]));
+  }
+  for (int i = 0; i < mb.getNumLinks(); ++i) mb.setJointVelMultiDof(i, v.data() + 6 + mb.getLink(i).m_dofOffset);
+}
+
+// q0 advanced by h * v on the configuration manifold (Bullet's exponential map for quaternions).
+std::vector<double> Advance(btMultiBody& mb, const std::vector<double>& q0, double h, const VecX& v) {
+  std::vector<double> q = q0;
+  VecX velocity = v;
+  mb.stepPositionsMultiDof(h, q.data(), velocity.data());
+  return q;
+}
+
+}  // namespace
+
+// Generalized acceleration of the smooth dynamics at the multibody's current state: gravity,
+// the command and passive joint forces (damping explicit, as MuJoCo's RK4 does), through
+// Featherstone's algorithm, then armature: a = a_M - K^-1 A a_M with K = M + A.
+VecX BulletSimulator::SmoothAcceleration(Tree& tree) {
+  btMultiBody& mb = *tree.mb;
+  const int n = 6 + mb.getNumDofs();
+  mb.clearForcesAndTorques();
+  if (!mb.hasFixedBase()) mb.addBaseForce(Bt(gravity_) * mb.getBaseMass());
+  for (int i = 0; i < mb.getNumLinks(); ++i) mb.addLinkForce(i, Bt(gravity_) * mb.getLinkMass(i));
+  AddJointForces(tree);
+  mb.computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, scratch_r_, scratch_v_, scratch_m_, false, false, false);
+  VecX a = Eigen::Map<const VecX>(&scratch_r_[mb.getNumDofs()], n);
+  mb.clearForcesAndTorques();
+  if (tree.armature.size() > 0 && tree.armature.maxCoeff() > 0.0) {
+    if (!tree.inertia->Compute(mb, tree.armature)) return VecX::Constant(n, std::numeric_limits<double>::quiet_NaN());
+    VecX g = VecX::Zero(n);
+    g.tail(n - 6) = tree.armature.cwiseProduct(a.tail(n - 6));
+    a -= tree.inertia->inverse() * g;
+  }
+  return a;
+}
+
+// Classical RK4 for the smooth dynamics (the model asks for integrator="RK4"), then the
+// constraint impulses (contacts, limits, joint friction) as one first-order step at the
+// start configuration: v = v_rk4 + K^-1 J^T lambda, q advanced with the RK4 velocity average
+// plus the impulses' velocity change.
+StepStatus BulletSimulator::StepRk4() {
+  const double h = dt_;
+  ClearContacts();
+  world_->Collide(h);
+  std::vector<std::vector<double>> start_positions;
+  std::vector<VecX> average_velocity;
+  for (Tree& tree : trees_) {
+    btMultiBody& mb = *tree.mb;
+    const int n = 6 + mb.getNumDofs();
+    const std::vector<double> q0 = RawPositions(mb);
+    const VecX v0 = Eigen::Map<const VecX>(mb.getVelocityVector(), n);
+    const VecX a1 = SmoothAcceleration(tree);
+    const VecX v2 = v0 + 0.5 * h * a1;
+    SetRawPositions(mb, Advance(mb, q0, 0.5 * h, v0));
+    SetVelocities(mb, v2);
+    const VecX a2 = SmoothAcceleration(tree);
+    const VecX v3 = v0 + 0.5 * h * a2;
+    SetRawPositions(mb, Advance(mb, q0, 0.5 * h, v2));
+    SetVelocities(mb, v3);
+    const VecX a3 = SmoothAcceleration(tree);
+    const VecX v4 = v0 + h * a3;
+    SetRawPositions(mb, Advance(mb, q0, h, v3));
+    SetVelocities(mb, v4);
+    const VecX a4 = SmoothAcceleration(tree);
+    SetRawPositions(mb, q0);
+    SetVelocities(mb, v0 + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
+    average_velocity.push_back((v0 + 2.0 * v2 + 2.0 * v3 + v4) / 6.0);
+    start_positions.push_back(q0);
+    // Constraint responses at the start configuration: K = M + A (damping was explicit).
+    if (!tree.inertia->Compute(mb, tree.armature)) return failed_ = StepStatus::kDiverged;
+  }
+  solver_.BeginRows();
+  AddJointRows();
+  AddContactRows();
+  for (size_t t = 0; t < trees_.size(); ++t)
+    trees_[t].velocity_before = Eigen::Map<const VecX>(trees_[t].mb->getVelocityVector(), trees_[t].velocity_before.size());
+  solver_.Solve(settings_.solver_iterations, settings_.solver_residual);
+  for (size_t t = 0; t < trees_.size(); ++t) {
+    btMultiBody& mb = *trees_[t].mb;
+    const int n = 6 + mb.getNumDofs();
+    const VecX v_new = Eigen::Map<const VecX>(mb.getVelocityVector(), n);
+    VecX position_velocity = average_velocity[t] + (v_new - trees_[t].velocity_before);
+    mb.stepPositionsMultiDof(h, nullptr, position_velocity.data());
+    mb.updateCollisionObjectWorldTransforms(scratch_q_, scratch_v_);
+  }
+  time_ += h;
   link_states_valid_ = false;
   failed_ = CheckState();
   return failed_;

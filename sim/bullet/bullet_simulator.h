@@ -13,9 +13,12 @@
 //     priority combined per contact as MuJoCo does (the higher priority wins, else the maximum),
 //     not Bullet's product; primitive-plane contacts as full sets every step (plane_contact.h),
 //     one point per other convex pair (MuJoCo 2.2.2's general convex collider gives one too);
+//   - integration: semi-implicit Euler (Bullet's), or classical RK4 for the smooth dynamics when
+//     the model says integrator="RK4" (constraint impulses then a first-order step);
 //   - determinism: contacts are regenerated every step and solved in a sorted order, so a step
 //     depends only on the state; SaveState holds Bullet's raw state and the torque command, and
 //     RestoreState continues bit-identically (also in another simulator of the same model).
+// Reset zeroes time and the torque command.
 #pragma once
 
 #include <memory>
