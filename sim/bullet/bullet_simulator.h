@@ -19,6 +19,30 @@
 //     depends only on the state; SaveState holds Bullet's raw state and the torque command, and
 //     RestoreState continues bit-identically (also in another simulator of the same model).
 // Reset zeroes time and the torque command.
+//
+// Known differences from MuJoCo 2.2.2 (what limits parity; measured numbers in the tests and in
+// `rfb sim parity`):
+//   - contacts, joint limits and joint friction are hard velocity-level constraints (Bullet's
+//     kind) with speculative points and Baumgarte correction (time constant
+//     BulletSettings::error_time_constant); MuJoCo's are soft (solref/solimp), so MuJoCo rests a
+//     few mm deeper and its limits give a little. Geom solref, solimp, solmix, margin and gap
+//     are not used;
+//   - friction: a circular cone |f_t| <= mu N (Bullet 3.24's), whatever the model's `cone`;
+//     MuJoCo's default pyramid is anisotropic. Torsional and rolling friction are per contact
+//     point;
+//   - the constraint solve is projected Gauss-Seidel (BulletSettings::solver_iterations sweeps),
+//     MuJoCo's is Newton: a box on the ground keeps ~5e-6 m/s of residual motion;
+//   - primitive-plane contact sets differ in detail (a cylinder uses 6 rim candidates, a hull its
+//     4 most spread vertices within reach); convex-convex pairs give one point, as MuJoCo 2.2.2's
+//     general collider does, but capsule-capsule also one (MuJoCo: up to two);
+//   - the integrators "implicit"/"implicitfast" run as Euler with implicit joint damping (exact
+//     for damping; MuJoCo's also differentiate other velocity-dependent forces); with "RK4" the
+//     constraint impulses are a first-order step (MuJoCo solves them in every stage).
+// Armature: exact (see joint_space_inertia.h). Measured against MuJoCo on the fixed-base G1
+// tracking 0.3 rad sinusoids with its tracking gains at 5 ms for 5 s (no contact, no limits), the
+// joint-angle RMSE between the engines is 0.0017 rad (project G1) and 0.0019 rad (mjlab capsule
+// G1); lumping the armature into the link inertia about the joint axis instead gives 0.039 and
+// 0.010 rad, and without armature explicit PD diverges within 0.5 s.
 #pragma once
 
 #include <memory>
