@@ -39,10 +39,11 @@
 //     for damping; MuJoCo's also differentiate other velocity-dependent forces); with "RK4" the
 //     constraint impulses are a first-order step (MuJoCo solves them in every stage).
 // Armature: exact (see joint_space_inertia.h). Measured against MuJoCo on the fixed-base G1
-// tracking 0.3 rad sinusoids with its tracking gains at 5 ms for 5 s (no contact, no limits), the
-// joint-angle RMSE between the engines is 0.0017 rad (project G1) and 0.0019 rad (mjlab capsule
-// G1); lumping the armature into the link inertia about the joint axis instead gives 0.039 and
-// 0.010 rad, and without armature explicit PD diverges within 0.5 s.
+// tracking 0.3 rad sinusoids with its tracking gains at 5 ms for 5 s from the standing pose (no
+// contact, no limits; tests/sim/bullet_armature_test.cpp), the joint-angle RMSE between the
+// engines is 0.0017 rad (project G1) and 0.0022 rad (mjlab capsule G1); lumping the armature
+// into the link inertia about the joint axis instead gives 0.039 and 0.070 rad, and without
+// armature explicit PD diverges within 0.5 s.
 #pragma once
 
 #include <memory>
