@@ -294,8 +294,9 @@ TEST(BulletDynamics, FloatingChainConservesMomentum) {
       sim->Reset(m.ReferenceQpos(), qvel);
       Vec3 p0, l0;
       Momentum(*sim, &p0, &l0);
+      const double e0 = sim->mechanical_energy();
       const int steps = static_cast<int>(10.0 / h);
-      double worst = 0.0, worst_linear = 0.0;
+      double worst = 0.0, worst_linear = 0.0, worst_energy = 0.0;
       VecX tau = VecX::Zero(m.nv());
       for (int i = 0; i < steps; ++i) {
         if (torques)
@@ -306,14 +307,16 @@ TEST(BulletDynamics, FloatingChainConservesMomentum) {
         Momentum(*sim, &p, &l);
         worst = std::max(worst, (l - l0).norm() / l0.norm());
         worst_linear = std::max(worst_linear, (p - p0).norm() / p0.norm());
+        worst_energy = std::max(worst_energy, std::abs(sim->mechanical_energy() - e0) / e0);
       }
       // With torques the joints speed up (to ~1 rad/s), and so does the integration error.
       const double bound = torques ? 1e-2 : 1e-3;
       EXPECT_LT(worst, bound) << "dt " << h << " torques " << torques;
       EXPECT_LT(worst_linear, bound) << "dt " << h << " torques " << torques;
       drift[index++] = worst;
-      std::printf("floating chain, dt %.3f, torques %d: max relative drift over 10 s: angular %.2e, linear %.2e\n", h,
-                  torques, worst, worst_linear);
+      std::printf("floating chain, dt %.3f, torques %d: max relative drift over 10 s: angular %.2e, linear %.2e%s\n",
+                  h, torques, worst, worst_linear,
+                  torques ? "" : (", energy " + std::to_string(worst_energy)).c_str());
     }
     EXPECT_LT(drift[1], 0.5 * drift[0]) << "the drift is the integrator's: it shrinks with the step";
   }
