@@ -187,18 +187,22 @@ class HeaderParser {
   std::size_t pos_ = 0;
 };
 
-// Number of elements of `shape`, or -1 on overflow of `limit`.
+// Number of elements of `shape`, or -1 when a dimension is negative or the product of the non-zero
+// dimensions exceeds `limit`. Like numpy, an empty array must still have a representable shape, so
+// that every trailing width derived from it (MatrixFromNpy) is representable too.
 std::int64_t CheckedProduct(const std::vector<std::int64_t>& shape, std::int64_t limit) {
   std::int64_t product = 1;
+  bool empty = false;
   for (std::int64_t dim : shape) {
     if (dim < 0) return -1;
-    if (dim == 0) return 0;
-  }
-  for (std::int64_t dim : shape) {
+    if (dim == 0) {
+      empty = true;
+      continue;
+    }
     if (product > limit / dim) return -1;
     product *= dim;
   }
-  return product;
+  return empty ? 0 : product;
 }
 
 std::string ShapeText(const std::vector<std::int64_t>& shape) {

@@ -175,6 +175,8 @@ TEST(NpyFormat, BadInputsAreInputErrorsNamingTheFile) {
   ExpectParseError(MakeNpy(1, "{'descr': '<f8', 'shape': (2,), }", Raw<double>({1, 2})), "expected the keys");
   ExpectParseError(MakeNpy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (-2,), }", ""), "non-negative");
   ExpectParseError(MakeNpy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999, 99999999999), }", ""), "too large");
+  // An empty array whose other dimensions overflow (a fuzzer find): rejected like numpy does.
+  ExpectParseError(MakeNpy(1, "{'descr': '<i8', 'fortran_order': False, 'shape': (0, 99999999999, 99999999999), }", ""), "too large");
 
   // Through the file reader: the path is in the message.
   const std::string dir = test::TempDir();
