@@ -21,8 +21,10 @@
 #include "sim/kin/configuration_sampler.h"
 #include "sim/kin/kinematics.h"
 #include "sim/model/load_model.h"
+#ifdef RFB_WITH_MUJOCO
 #include "sim/mujoco/mujoco222_compat.h"
 #include "sim/mujoco/mujoco_model.h"
+#endif
 
 namespace {
 
@@ -67,6 +69,7 @@ void ParseCompile(benchmark::State& state, const std::string& path) {
   }
 }
 
+#ifdef RFB_WITH_MUJOCO
 void MujocoCompile(benchmark::State& state, const std::string& path) {
   const rfb::sim::CompatModel compat = rfb::sim::MakeMujoco222Compatible(path);
   for (auto _ : state) {
@@ -74,6 +77,7 @@ void MujocoCompile(benchmark::State& state, const std::string& path) {
     benchmark::DoNotOptimize(model.get());
   }
 }
+#endif
 
 void ForwardKinematics(benchmark::State& state, std::shared_ptr<const RobotModel> model) {
   Kinematics kin(*model);
@@ -86,6 +90,7 @@ void ForwardKinematics(benchmark::State& state, std::shared_ptr<const RobotModel
   state.counters["bodies"] = kin.nbody();
 }
 
+#ifdef RFB_WITH_MUJOCO
 void MujocoKinematics(benchmark::State& state, std::shared_ptr<const RobotModel> model) {
   rfb::sim::MjModelPtr mj = rfb::sim::CompileMujocoText(rfb::sim::MakeMujoco222Compatible(model->source_file));
   rfb::sim::MjDataPtr data(mj_makeData(mj.get()));
@@ -99,6 +104,7 @@ void MujocoKinematics(benchmark::State& state, std::shared_ptr<const RobotModel>
   }
   state.counters["bodies"] = mj->nbody;
 }
+#endif
 
 // The body with the most dofs between it and the root.
 int DeepestBody(const RobotModel& model) {
@@ -148,14 +154,18 @@ int main(int argc, char** argv) {
   const std::vector<ModelFile> files = G1Files();
   for (const ModelFile& file : files) {
     benchmark::RegisterBenchmark(("ParseCompile/" + file.label).c_str(), ParseCompile, file.path)->Unit(benchmark::kMillisecond);
+#ifdef RFB_WITH_MUJOCO
     benchmark::RegisterBenchmark(("MujocoCompile/" + file.label).c_str(), MujocoCompile, file.path)->Unit(benchmark::kMillisecond);
+#endif
   }
   // Kinematics on the floating-base G1s (30 bodies + world).
   for (const ModelFile& file : files) {
     if (file.label != "project_g1_29dof.xml" && file.label != "g1_mjlab_capsules.xml") continue;
     auto model = std::make_shared<const RobotModel>(rfb::sim::LoadRobotModel(file.path));
     benchmark::RegisterBenchmark(("ForwardKinematics/" + file.label).c_str(), ForwardKinematics, model)->Unit(benchmark::kNanosecond);
+#ifdef RFB_WITH_MUJOCO
     benchmark::RegisterBenchmark(("MujocoKinematics/" + file.label).c_str(), MujocoKinematics, model)->Unit(benchmark::kNanosecond);
+#endif
     benchmark::RegisterBenchmark(("BodyJacobian/" + file.label).c_str(), BodyJacobian, model)->Unit(benchmark::kNanosecond);
     benchmark::RegisterBenchmark(("MassMatrix/" + file.label).c_str(), MassMatrix, model)->Unit(benchmark::kNanosecond);
   }

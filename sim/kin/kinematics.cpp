@@ -1,5 +1,6 @@
 #include "sim/kin/kinematics.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -62,12 +63,16 @@ Kinematics::Kinematics(const RobotModel& model) {
     }
     data.joint_end = static_cast<int>(joints_.size());
     data.last_dof = previous_dof;
+    data.single_centred_hinge = data.joint_end - data.joint_begin == 1 &&
+                                joints_[data.joint_begin].type == JointType::kHinge &&
+                                joints_[data.joint_begin].pos.isZero(0.0);
   }
   for (const Site& site : model.sites) {
     SiteData s;
     s.body = site.body;
     s.pos = site.pos;
-    s.quat = site.quat.normalized();
+    s.rot = site.quat.normalized().toRotationMatrix();
+    s.rotated = !site.quat.normalized().isApprox(Quat::Identity(), 0.0);
     sites_.push_back(s);
   }
   body_pos_.assign(nbody, Vec3::Zero());
@@ -84,6 +89,53 @@ Kinematics::Kinematics(const RobotModel& model) {
   ComputeForward(model.ReferenceQpos());
 }
 
+void Kinematics::ApplyJoints(const BodyData& body, const Eigen::Ref<const VecX>& qpos, Vec3* pos_out, Quat* quat_out,
+                             bool* orient_dofs_by_body) {
+  Vec3& pos = *pos_out;
+  Quat& quat = *quat_out;
+  for (int ji = body.joint_begin; ji < body.joint_end; ++ji) {
+    const JointData& joint = joints_[ji];
+    const int qa = joint.qpos_address;
+    const int da = joint.dof_address;
+    switch (joint.type) {
+      case JointType::kFree: {
+        pos = qpos.segment<3>(qa);
+        quat = QuatFromQpos(qpos, qa + 3);
+        for (int k = 0; k < 3; ++k) {
+          dofs_[da + k].axis = Vec3::Unit(k);
+          dofs_[da + k].anchor = pos;
+          dofs_[da + 3 + k].anchor = pos;
+        }
+        *orient_dofs_by_body = true;
+        break;
+      }
+      case JointType::kSlide: {
+        const Vec3 axis = quat * joint.axis;
+        dofs_[da].axis = axis;
+        dofs_[da].anchor = pos + quat * joint.pos;
+        pos += axis * (qpos[qa] - joint.ref);
+        break;
+      }
+      case JointType::kHinge:
+      case JointType::kBall: {
+        const Vec3 anchor = pos + quat * joint.pos;
+        if (joint.type == JointType::kHinge) {
+          dofs_[da].axis = quat * joint.axis;
+          dofs_[da].anchor = anchor;
+          quat = quat * Quat(Eigen::AngleAxisd(qpos[qa] - joint.ref, joint.axis));
+        } else {
+          for (int k = 0; k < 3; ++k) dofs_[da + k].anchor = anchor;
+          quat = quat * QuatFromQpos(qpos, qa);
+          *orient_dofs_by_body = true;
+        }
+        // Rotation about the anchor, not about the body origin.
+        pos = anchor - quat * joint.pos;
+        break;
+      }
+    }
+  }
+}
+
 void Kinematics::ComputeForward(const Eigen::Ref<const VecX>& qpos) {
   if (qpos.size() != nq_)
     throw std::invalid_argument("Kinematics: qpos has size " + std::to_string(qpos.size()) +
@@ -94,70 +146,45 @@ void Kinematics::ComputeForward(const Eigen::Ref<const VecX>& qpos) {
     const BodyData& body = bodies_[b];
     const int parent = body.parent;
     // The body frame in the world, before its joints move it.
-    Vec3 pos = body_pos_[parent] + body_quat_[parent] * body.pos;
+    Vec3 pos = body_pos_[parent] + body_rot_[parent] * body.pos;
     Quat quat = body_quat_[parent] * body.quat;
     bool orient_dofs_by_body = false;  // free and ball dofs take the body's final axes
-    for (int ji = body.joint_begin; ji < body.joint_end; ++ji) {
-      const JointData& joint = joints_[ji];
-      const int qa = joint.qpos_address;
-      const int da = joint.dof_address;
-      switch (joint.type) {
-        case JointType::kFree: {
-          pos = qpos.segment<3>(qa);
-          quat = QuatFromQpos(qpos, qa + 3);
-          for (int k = 0; k < 3; ++k) {
-            dofs_[da + k].axis = Vec3::Unit(k);
-            dofs_[da + k].anchor = pos;
-            dofs_[da + 3 + k].anchor = pos;
-          }
-          orient_dofs_by_body = true;
-          break;
-        }
-        case JointType::kSlide: {
-          const Vec3 axis = quat * joint.axis;
-          dofs_[da].axis = axis;
-          dofs_[da].anchor = pos + quat * joint.pos;
-          pos += axis * (qpos[qa] - joint.ref);
-          break;
-        }
-        case JointType::kHinge:
-        case JointType::kBall: {
-          const Vec3 anchor = pos + quat * joint.pos;
-          if (joint.type == JointType::kHinge) {
-            dofs_[da].axis = quat * joint.axis;
-            dofs_[da].anchor = anchor;
-            quat = quat * Quat(Eigen::AngleAxisd(qpos[qa] - joint.ref, joint.axis));
-          } else {
-            for (int k = 0; k < 3; ++k) dofs_[da + k].anchor = anchor;
-            quat = quat * QuatFromQpos(qpos, qa);
-            orient_dofs_by_body = true;
-          }
-          // Rotation about the anchor, not about the body origin.
-          pos = anchor - quat * joint.pos;
-          break;
-        }
-      }
+    if (body.single_centred_hinge) {
+      // The common case, kept cheap: one hinge through the body origin. Its world axis is the
+      // same before and after its own rotation, so it is read off the final frame below.
+      const JointData& joint = joints_[body.joint_begin];
+      const double half = 0.5 * (qpos[joint.qpos_address] - joint.ref);
+      const double s = std::sin(half);
+      quat = quat * Quat(std::cos(half), s * joint.axis.x(), s * joint.axis.y(), s * joint.axis.z());
+    } else if (body.joint_end > body.joint_begin) {
+      ApplyJoints(body, qpos, &pos, &quat, &orient_dofs_by_body);
     }
     quat.normalize();
+    const Mat3 rot = quat.toRotationMatrix();
     body_quat_[b] = quat;
-    body_rot_[b] = quat.toRotationMatrix();
+    body_rot_[b] = rot;
     body_pos_[b] = pos;
-    body_com_[b] = pos + body_rot_[b] * body.com;
-    if (orient_dofs_by_body) {
+    body_com_[b] = pos + rot * body.com;
+    if (body.single_centred_hinge) {
+      const JointData& joint = joints_[body.joint_begin];
+      dofs_[joint.dof_address].axis = rot * joint.axis;
+      dofs_[joint.dof_address].anchor = pos;
+    } else if (orient_dofs_by_body) {
       // MuJoCo's convention: the rotational dofs of free and ball joints turn about the axes of
       // the body's final frame.
       for (int ji = body.joint_begin; ji < body.joint_end; ++ji) {
         const JointData& joint = joints_[ji];
         const int first = joint.dof_address + (joint.type == JointType::kFree ? 3 : 0);
         if (joint.type == JointType::kFree || joint.type == JointType::kBall)
-          for (int k = 0; k < 3; ++k) dofs_[first + k].axis = body_rot_[b].col(k);
+          for (int k = 0; k < 3; ++k) dofs_[first + k].axis = rot.col(k);
       }
     }
   }
   for (size_t s = 0; s < sites_.size(); ++s) {
     const SiteData& site = sites_[s];
-    site_pos_[s] = body_pos_[site.body] + body_rot_[site.body] * site.pos;
-    site_rot_[s] = (body_quat_[site.body] * site.quat).toRotationMatrix();
+    const Mat3& rot = body_rot_[site.body];
+    site_pos_[s] = body_pos_[site.body] + rot * site.pos;
+    site_rot_[s] = site.rotated ? Mat3(rot * site.rot) : rot;
   }
 }
 

@@ -76,6 +76,7 @@ class Kinematics {
     int joint_begin = 0;          // range into joints_
     int joint_end = 0;
     int last_dof = -1;            // last dof of this body or its nearest ancestor with dofs
+    bool single_centred_hinge = false;  // exactly one hinge, anchored at the body origin
   };
   struct JointData {
     JointType type = JointType::kHinge;
@@ -88,7 +89,8 @@ class Kinematics {
   struct SiteData {
     int body = 0;
     Vec3 pos = Vec3::Zero();
-    Quat quat = Quat::Identity();
+    Mat3 rot = Mat3::Identity();  // site frame in the body frame
+    bool rotated = false;         // rot is not the identity
   };
   // Motion subspace of one dof in the world frame: rotation about `axis` through `anchor`, or
   // translation along `axis`.
@@ -102,6 +104,9 @@ class Kinematics {
   };
 
   void CheckSize(Matrix3X* jac) const;
+  // The general joint chain of one body (any joint types and anchors), MuJoCo's mj_kinematics.
+  void ApplyJoints(const BodyData& body, const Eigen::Ref<const VecX>& qpos, Vec3* pos, Quat* quat,
+                   bool* orient_dofs_by_body);
 
   int nq_ = 0;
   int nv_ = 0;
