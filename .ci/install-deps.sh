@@ -6,7 +6,7 @@ packages=(
   libbullet-dev libbullet-extras-dev libeigen3-dev liburdfdom-dev libassimp-dev libtinyxml2-dev
   libmujoco-dev libmujoco-samples libqhull-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
-  libspdlog-dev libfmt-dev libzip-dev
+  libspdlog-dev libfmt-dev libzip-dev libtorch-dev
 )
 missing=()
 for p in "${packages[@]}"; do

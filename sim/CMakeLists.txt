@@ -8,7 +8,7 @@ if(RFB_WITH_MUJOCO)
 endif()
 
 # rfb_engines: the Simulator interface, the Bullet backend, shared PD actuation and episode terms.
-set(engine_deps rfb_sim PkgConfig::BULLET)
+set(engine_deps rfb_sim PkgConfig::BULLET tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 if(RFB_WITH_MUJOCO)
   list(APPEND engine_deps rfb_sim_mujoco)
   add_compile_definitions(RFB_WITH_MUJOCO=1)

@@ -25,7 +25,12 @@ if(RFB_BUILD_TESTS)
     target_compile_definitions(test_sim PRIVATE RFB_WITH_MUJOCO=1)
   endif()
   rfb_test_binary(test_motion motion rfb_motion rfb_metrics)
-  rfb_test_binary(test_metrics metrics rfb_metrics)
+  rfb_test_binary(test_metrics metrics rfb_metrics rfb_tables)
+  rfb_test_binary(test_retarget retarget rfb_retarget rfb_sim rfb_motion rfb_metrics)
+  if(RFB_WITH_TORCH)  # the learned parts: one binary each, since every torch translation unit is slow
+    rfb_test_binary(test_evaluator evaluator rfb_evaluator rfb_motion rfb_metrics)
+    rfb_test_binary(test_policy policy rfb_tracker rfb_engines rfb_sim)
+  endif()
 endif()
 
 if(RFB_BUILD_FUZZ)

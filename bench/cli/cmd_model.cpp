@@ -256,7 +256,7 @@ void RunCheck(const ModelArgs& args) {
   if (args.against.empty()) throw InputError("this build has no MuJoCo (RFB_WITH_MUJOCO=OFF): only --against REF can be checked");
 #endif
   if (!args.against.empty()) {
-    const RobotModel reference = sim::LoadRobotModel(args.against, {});
+    const RobotModel reference = sim::LoadRobotModel(args.against, LoadOptionsFor(args));
     sim::ReferenceComparisonOptions options;
     options.configurations = args.configurations;
     options.seed = args.seed;
@@ -273,8 +273,6 @@ void RunCheck(const ModelArgs& args) {
   if (!passed) SetExitCode(1);
 }
 
-}  // namespace
-
 void AddModelCommands(CLI::App& app) {
   CLI::App* model = app.add_subcommand("model", "Inspect robot model files and check them against MuJoCo");
   model->require_subcommand(1);
@@ -290,7 +288,8 @@ void AddModelCommands(CLI::App& app) {
       "check", "Parity with MuJoCo 2.2.2's compiler (sizes, mass properties, kinematics at random configurations)");
   check->add_option("FILE", args->file, "MJCF (.xml) or URDF (.urdf) file")->required();
   check->add_flag("--json", args->json, "Print JSON instead of tables");
-  check->add_flag("--floating-base", args->floating_base, "URDF: give the root link a free joint (and MuJoCo's reference too)");
+  check->add_flag("--floating-base", args->floating_base,
+                  "URDF (FILE or REF): give the root link a free joint (MuJoCo's reference gets one too)");
   check->add_option("--against", args->against,
                     "Also compare with this reference model: same joint names and order, body positions within 1 mm at "
                     "random configurations, total mass within 0.5%");
@@ -300,5 +299,9 @@ void AddModelCommands(CLI::App& app) {
   check->add_option("--write-compat", args->write_compat, "Write the MuJoCo 2.2.2-compatible equivalent of FILE here");
   check->callback([args] { RunCheck(*args); });
 }
+
+}  // namespace
+
+const CommandRegistrar kRegisterModel("model", &AddModelCommands);
 
 }  // namespace rfb::cli

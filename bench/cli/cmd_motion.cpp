@@ -82,8 +82,6 @@ void RunCorpusMake(const CorpusArgs& args) {
               summary.clips / std::max(1e-9, summary.generation_s), summary.writing_s, args.output.c_str());
 }
 
-}  // namespace
-
 void AddMotionCommands(CLI::App& app) {
   auto* motion = app.add_subcommand("motion", "human motion data: import and conversion");
   motion->require_subcommand(1);
@@ -113,5 +111,9 @@ void AddMotionCommands(CLI::App& app) {
   make->add_flag("--overwrite", corpus_args->overwrite, "replace an existing output directory");
   make->callback([corpus_args] { RunCorpusMake(*corpus_args); });
 }
+
+}  // namespace
+
+const CommandRegistrar kRegisterMotion("motion", &AddMotionCommands);
 
 }  // namespace rfb::cli

@@ -166,8 +166,6 @@ void RunMjcf(const MjcfArgs& args) {
 }
 #endif
 
-}  // namespace
-
 void AddSimCommands(CLI::App& app) {
   CLI::App* sim = app.add_subcommand("sim", "Simulation engines: cross-engine parity, MuJoCo model export");
   sim->require_subcommand(1);
@@ -195,5 +193,9 @@ void AddSimCommands(CLI::App& app) {
   mjcf->callback([mjcf_args] { RunMjcf(*mjcf_args); });
 #endif
 }
+
+}  // namespace
+
+const CommandRegistrar kRegisterSim("sim", &AddSimCommands);
 
 }  // namespace rfb::cli

@@ -1,6 +1,8 @@
 // rfb: the RoboForge Bench command line.
 #include <cstdio>
 #include <exception>
+#include <map>
+#include <string>
 
 #include "bench/cli/commands.h"
 #include "sim/util/error.h"
@@ -13,15 +15,27 @@ void SetExitCode(int code) {
   if (code > g_exit_code) g_exit_code = code;
 }
 int ExitCode() { return g_exit_code; }
+
+namespace {
+// Function-local so that registrars in other translation units find it constructed.
+std::multimap<std::string, AddCommandsFunction>& Registry() {
+  static std::multimap<std::string, AddCommandsFunction> registry;
+  return registry;
+}
+}  // namespace
+
+CommandRegistrar::CommandRegistrar(const char* name, AddCommandsFunction add) { Registry().emplace(name, add); }
+
+void AddRegisteredCommands(CLI::App& app) {
+  for (const auto& [name, add] : Registry()) add(app);
+}
 }  // namespace rfb::cli
 
 int main(int argc, char** argv) {
   CLI::App app{"rfb: RoboForge Bench, text-guided humanoid whole-body control benchmarks"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "rfb 0.1.0");
-  rfb::cli::AddModelCommands(app);
-  rfb::cli::AddSimCommands(app);
-  rfb::cli::AddMotionCommands(app);
+  rfb::cli::AddRegisteredCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

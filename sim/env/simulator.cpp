@@ -1,11 +1,7 @@
 #include "sim/env/simulator.h"
 
-#include "sim/util/error.h"
-
-#if __has_include("sim/bullet/bullet_simulator.h")
 #include "sim/bullet/bullet_simulator.h"
-#define RFB_HAVE_BULLET_BACKEND 1
-#endif
+#include "sim/util/error.h"
 #ifdef RFB_WITH_MUJOCO
 #include "sim/mujoco/mujoco_simulator.h"
 #endif
@@ -37,11 +33,7 @@ const char* ToString(StepStatus status) {
 
 bool EngineAvailable(Engine engine) {
   switch (engine) {
-#ifdef RFB_HAVE_BULLET_BACKEND
-    case Engine::kBullet: return true;
-#else
-    case Engine::kBullet: return false;
-#endif
+    case Engine::kBullet: return true;  // Bullet is a required dependency
 #ifdef RFB_WITH_MUJOCO
     case Engine::kMuJoCo: return true;
 #else
@@ -54,11 +46,7 @@ bool EngineAvailable(Engine engine) {
 std::unique_ptr<Simulator> MakeSimulator(Engine engine, const RobotModel& model, const SimulatorOptions& options) {
   switch (engine) {
     case Engine::kBullet:
-#ifdef RFB_HAVE_BULLET_BACKEND
       return MakeBulletSimulator(model, options);
-#else
-      throw InputError("engine 'bullet': this build has no Bullet backend");
-#endif
     case Engine::kMuJoCo:
 #ifdef RFB_WITH_MUJOCO
       return MakeMujocoSimulator(model, options);
