@@ -1,0 +1,273 @@
+// The generation table: the replicated metrics over embeddings, the Markdown layout and the JSON
+// round trip.
+#include "bench/tables/generation_table.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rfb::tables {
+namespace {
+
+using metrics::Embeddings;
+using metrics::MeanCI;
+
+Embeddings Uniform(int n, int d, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  Embeddings m(n, d);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  return m;
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+std::vector<std::string> Cells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::size_t start = line.find('|');
+  while (start != std::string::npos) {
+    const std::size_t end = line.find('|', start + 1);
+    if (end == std::string::npos) break;
+    std::string cell = line.substr(start + 1, end - start - 1);
+    cells.push_back(cell.substr(1, cell.size() - 2));  // one space each side
+    start = end;
+  }
+  return cells;
+}
+
+TEST(GenerationTableEvaluate, MatchedSetsGiveKnownValues) {
+  // Text = generated = real: R-Precision 1, MM-Dist 0, FID 0, all with CI 0. Rows 3 e_i:
+  // Diversity 3 sqrt 2. Groups of 30 rows 2 e_i: MultiModality 2 sqrt 2.
+  GenerationEmbeddings e;
+  e.generated = 3.0 * Eigen::MatrixXd::Identity(640, 640);
+  e.text = e.generated;
+  e.real = e.generated;
+  for (int t = 0; t < 100; ++t) e.multimodality.push_back(2.0 * Eigen::MatrixXd::Identity(30, 30));
+  const GenerationMetrics m = EvaluateGeneration(e);
+  EXPECT_EQ(m.replications, 20);
+  EXPECT_EQ(m.samples, 640);
+  for (const MeanCI& top : {m.top1, m.top2, m.top3}) {
+    EXPECT_EQ(top.mean, 1.0);
+    EXPECT_EQ(top.ci95, 0.0);
+  }
+  EXPECT_EQ(m.mm_dist.mean, 0.0);
+  EXPECT_NEAR(m.fid.mean, 0.0, 1e-9);
+  EXPECT_EQ(m.fid.ci95, 0.0);
+  EXPECT_NEAR(m.diversity.mean, 3.0 * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(m.diversity.ci95, 0.0, 1e-12);
+  ASSERT_TRUE(m.multimodality.has_value());
+  EXPECT_NEAR(m.multimodality->mean, 2.0 * std::sqrt(2.0), 1e-12);
+}
+
+TEST(GenerationTableEvaluate, UnrelatedSetsScoreChanceWithinTheirInterval) {
+  // Text and motion unrelated: R-Precision top-k ~ k/32 per replication (1280 pairs: sd of top-1
+  // 0.0049); the mean of 20 replications of the same pairs differs from k/32 by the pairs'
+  // own luck, sd <= 0.0049, and the CI reflects the reshuffles.
+  GenerationEmbeddings e;
+  e.text = Uniform(1280, 16, 1);
+  e.generated = Uniform(1280, 16, 2);
+  e.real = Uniform(1280, 16, 3);
+  const GenerationMetrics m = EvaluateGeneration(e);
+  const MeanCI tops[3] = {m.top1, m.top2, m.top3};
+  for (int k = 1; k <= 3; ++k) {
+    const double p = k / 32.0;
+    EXPECT_NEAR(tops[k - 1].mean, p, 4.0 * std::sqrt(p * (1 - p) / 1280)) << "top-" << k;
+    EXPECT_GT(tops[k - 1].ci95, 0.0);
+  }
+  EXPECT_FALSE(m.multimodality.has_value());
+  // Two samples of the same distribution (uniform, variance s2 = 1/12, kurtosis 1.8) give the
+  // estimator's bias: mean term 2 d s2 / N = 0.0021, covariance term (s2 / 4) |E1 - E2|_F^2 with
+  // E the relative covariance errors, 2 (0.8 d + d (d - 1)) / N in expectation: 0.0082.
+  EXPECT_NEAR(m.fid.mean, 0.0103, 0.003);
+  // Uniform [0,1]^16: E|x - y|^2 = 16/6; Diversity close to sqrt(16/6) = 1.63.
+  EXPECT_NEAR(m.diversity.mean, std::sqrt(16.0 / 6.0), 0.05);
+}
+
+TEST(GenerationTableEvaluate, SameSeedSameNumbersOtherSeedOtherNumbers) {
+  GenerationEmbeddings e;
+  e.text = Uniform(640, 8, 4);
+  e.generated = Uniform(640, 8, 5);
+  e.real = Uniform(700, 8, 6);
+  GenerationMetricOptions options;
+  const GenerationMetrics a = EvaluateGeneration(e, options), b = EvaluateGeneration(e, options);
+  EXPECT_EQ(a.top1.mean, b.top1.mean);
+  EXPECT_EQ(a.diversity.mean, b.diversity.mean);
+  EXPECT_EQ(a.diversity.ci95, b.diversity.ci95);
+  options.seed = 1;
+  const GenerationMetrics c = EvaluateGeneration(e, options);
+  EXPECT_NE(a.diversity.mean, c.diversity.mean);
+  EXPECT_EQ(a.fid.mean, c.fid.mean);  // no randomness in FID
+}
+
+TEST(GenerationTableEvaluate, PerReplicationEmbeddingsVaryFid) {
+  // Generated motions drawn afresh per replication: FID differs between replications, so its CI
+  // is positive, and equals the mean ± CI of the per-replication FIDs.
+  std::vector<int> calls;
+  std::vector<double> fids;
+  auto embeddings_for = [&](int r) {
+    calls.push_back(r);
+    GenerationEmbeddings e;
+    e.text = Uniform(640, 4, 100 + static_cast<std::uint64_t>(r));
+    e.generated = Uniform(640, 4, 200 + static_cast<std::uint64_t>(r)) * (1.0 + 0.05 * r);
+    e.real = Uniform(640, 4, 7);
+    fids.push_back(metrics::Fid(e.generated, e.real));
+    return e;
+  };
+  GenerationMetricOptions options;
+  options.replications = 5;
+  const GenerationMetrics m = EvaluateGeneration(embeddings_for, options);
+  EXPECT_EQ(calls, (std::vector<int>{0, 1, 2, 3, 4}));
+  const MeanCI expected = metrics::MeanWithCI(fids);
+  EXPECT_DOUBLE_EQ(m.fid.mean, expected.mean);
+  EXPECT_DOUBLE_EQ(m.fid.ci95, expected.ci95);
+  EXPECT_GT(m.fid.ci95, 0.0);
+  EXPECT_EQ(m.replications, 5);
+}
+
+TEST(GenerationTableEvaluate, TooSmallSetsNameTheMetric) {
+  GenerationEmbeddings e;
+  e.text = Uniform(500, 4, 1);
+  e.generated = Uniform(500, 4, 2);
+  e.real = Uniform(500, 4, 3);
+  try {
+    EvaluateGeneration(e);
+    FAIL() << "500 samples cannot give 300 disjoint Diversity pairs";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("Diversity"), std::string::npos) << error.what();
+  }
+  GenerationMetricOptions small;
+  small.diversity.pairs = 100;
+  EXPECT_NO_THROW(EvaluateGeneration(e, small));
+}
+
+GenerationTable ExampleTable() {
+  GenerationTable table;
+  table.title = "Generation metrics (synthetic corpus, test split)";
+  GenerationTableRow gt;
+  gt.method = "Ground-Truth";
+  gt.metrics.top1 = {0.552, 0.0031};
+  gt.metrics.top2 = {0.733, 0.0024};
+  gt.metrics.top3 = {0.782, 0.002};
+  gt.metrics.fid = {0.008, 0.0004};
+  gt.metrics.mm_dist = {2.9744, 0.0081};
+  gt.metrics.diversity = {9.553, 0.0712};
+  gt.metrics.replications = 20;
+  gt.metrics.samples = 4384;
+  GenerationTableRow mld = gt;
+  mld.method = "MLD&PP-Opt";
+  mld.metrics.top1 = {0.531, 0.0029};
+  mld.metrics.fid = {0.4624999, 0.012};
+  mld.metrics.multimodality = MeanCI{2.413, 0.079};
+  mld.physics = metrics::PhysicsArtifacts{0.0, 0.713, 0.0614};
+  table.rows = {gt, mld};
+  return table;
+}
+
+TEST(GenerationTableMarkdown, LayoutFollowsTheTable1Columns) {
+  const std::vector<std::string> lines = Lines(GenerationTableMarkdown(ExampleTable()));
+  ASSERT_GE(lines.size(), 7u);
+  EXPECT_EQ(lines[0], "### Generation metrics (synthetic corpus, test split)");
+  EXPECT_EQ(lines[1], "");
+  EXPECT_EQ(lines[2],
+            "| Method | R-Precision Top1 ↑ | Top2 ↑ | Top3 ↑ | FID ↓ | MM-Dist ↓ | Div → | MModality ↑ | "
+            "Penetrate (mm) ↓ | Float (mm) ↓ | Skate (mm/frame) ↓ |");
+  EXPECT_EQ(lines[3], "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+  const std::vector<std::string> gt = Cells(lines[4]);
+  const std::vector<std::string> mld = Cells(lines[5]);
+  ASSERT_EQ(gt.size(), 11u);
+  ASSERT_EQ(mld.size(), 11u);
+  EXPECT_EQ(gt[0], "Ground-Truth");
+  EXPECT_EQ(gt[1], "0.552 ± 0.003");
+  EXPECT_EQ(gt[5], "2.974 ± 0.008");
+  EXPECT_EQ(gt[6], "9.553 ± 0.071");
+  EXPECT_EQ(gt[7], "--");  // no MultiModality
+  EXPECT_EQ(gt[8], "--");  // no physics: as the paper's Ground-Truth row
+  EXPECT_EQ(gt[10], "--");
+  EXPECT_EQ(mld[0], "MLD&PP-Opt");
+  EXPECT_EQ(mld[4], "0.462 ± 0.012");
+  EXPECT_EQ(mld[7], "2.413 ± 0.079");
+  EXPECT_EQ(mld[8], "0.000");
+  EXPECT_EQ(mld[9], "0.713");
+  EXPECT_EQ(mld[10], "0.061");
+  EXPECT_EQ(lines[6], "");
+  EXPECT_NE(lines[7].find("Ground-Truth 20, MLD&PP-Opt 20"), std::string::npos) << lines[7];
+}
+
+TEST(GenerationTableJson, RoundTripKeepsEveryNumberExactly) {
+  GenerationTable table = ExampleTable();
+  // Awkward doubles: full 17-digit mantissas, tiny and huge magnitudes.
+  std::mt19937_64 rng(3);
+  auto awkward = [&] { return std::ldexp(static_cast<double>(rng() >> 11) * 0x1.0p-53, static_cast<int>(rng() % 80) - 40); };
+  for (auto& row : table.rows) {
+    for (MeanCI* v : {&row.metrics.top1, &row.metrics.top2, &row.metrics.top3, &row.metrics.fid, &row.metrics.mm_dist,
+                      &row.metrics.diversity})
+      *v = {awkward(), awkward()};
+  }
+  table.rows[1].physics = metrics::PhysicsArtifacts{awkward(), awkward(), 1.0 / 3.0};
+  const std::string text = GenerationTableJsonText(table);
+  const GenerationTable back = GenerationTableFromJsonText(text);
+  ASSERT_EQ(back.rows.size(), table.rows.size());
+  EXPECT_EQ(back.title, table.title);
+  for (std::size_t i = 0; i < table.rows.size(); ++i) {
+    const GenerationTableRow &a = table.rows[i], &b = back.rows[i];
+    EXPECT_EQ(a.method, b.method);
+    EXPECT_EQ(a.metrics.replications, b.metrics.replications);
+    EXPECT_EQ(a.metrics.samples, b.metrics.samples);
+    EXPECT_EQ(a.metrics.top1.mean, b.metrics.top1.mean);
+    EXPECT_EQ(a.metrics.top1.ci95, b.metrics.top1.ci95);
+    EXPECT_EQ(a.metrics.top2.mean, b.metrics.top2.mean);
+    EXPECT_EQ(a.metrics.top3.ci95, b.metrics.top3.ci95);
+    EXPECT_EQ(a.metrics.fid.mean, b.metrics.fid.mean);
+    EXPECT_EQ(a.metrics.fid.ci95, b.metrics.fid.ci95);
+    EXPECT_EQ(a.metrics.mm_dist.mean, b.metrics.mm_dist.mean);
+    EXPECT_EQ(a.metrics.diversity.ci95, b.metrics.diversity.ci95);
+    EXPECT_EQ(a.metrics.multimodality.has_value(), b.metrics.multimodality.has_value());
+    if (a.metrics.multimodality) {
+      EXPECT_EQ(a.metrics.multimodality->mean, b.metrics.multimodality->mean);
+    }
+    ASSERT_EQ(a.physics.has_value(), b.physics.has_value());
+    if (a.physics) {
+      EXPECT_EQ(a.physics->penetrate_mm, b.physics->penetrate_mm);
+      EXPECT_EQ(a.physics->float_mm, b.physics->float_mm);
+      EXPECT_EQ(a.physics->skate_mm, b.physics->skate_mm);
+    }
+  }
+  // A second trip gives the same text.
+  EXPECT_EQ(GenerationTableJsonText(back), text);
+}
+
+TEST(GenerationTableJson, LayoutAndErrors) {
+  const nlohmann::json j = GenerationTableJson(ExampleTable());
+  EXPECT_EQ(j["table"], "generation");
+  EXPECT_EQ(j["columns"].size(), 11u);
+  EXPECT_TRUE(j["rows"][0]["physics"].is_null());
+  EXPECT_TRUE(j["rows"][0]["multimodality"].is_null());
+  EXPECT_EQ(j["rows"][1]["physics"]["float_mm"], 0.713);
+  EXPECT_EQ(j["rows"][1]["r_precision"]["top1"]["mean"], 0.531);
+
+  nlohmann::json broken = j;
+  broken["rows"][1]["r_precision"].erase("top2");
+  try {
+    GenerationTableFromJson(broken);
+    FAIL() << "a missing field must be an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rows[1].r_precision lacks \"top2\""), std::string::npos) << e.what();
+  }
+  broken = j;
+  broken["rows"][0]["fid"]["mean"] = "small";
+  EXPECT_THROW(GenerationTableFromJson(broken), std::invalid_argument);
+  EXPECT_THROW(GenerationTableFromJsonText("{not json"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace rfb::tables
