@@ -1,0 +1,184 @@
+// rfb evaluator train --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
+//     [--threads T] [--word-vectors FILE] [--conv-hidden N --movement-dim N --motion-hidden N
+//     --text-hidden N | --paper-sizes] [--no-resume]
+//   trains the text-motion evaluator on DIR's train split (methods/evaluator/evaluator.h);
+//   progress on stderr; Ctrl-C (SIGINT/SIGTERM) saves CKPT.state and the same command resumes.
+// rfb evaluator score --evaluator CKPT|FILE.pt --dataset DIR [--split test] [--out DIR]
+//     [--replications 20] [--seed S] [--word-vectors FILE] [--json]
+//   embeddings of the split (written to --out as .npy with ids) and the Ground-Truth row.
+// rfb evaluator check --evaluator CKPT --dataset DIR [--split test]
+//   the evaluator's sanity figures: Ground-Truth row, shuffled captions (chance), FID under
+//   growing feature noise, held-out paraphrases; exit 1 when one misses its bound.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "bench/cli/commands.h"
+#include "methods/evaluator/evaluation.h"
+#include "methods/evaluator/evaluator.h"
+#include "methods/motion/npy.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+
+namespace rfb::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop.store(true); }
+
+struct TrainArgs {
+  std::string dataset, out, word_vectors;
+  evaluator::EvaluatorConfig config;
+  evaluator::TrainOptions options;
+  bool paper_sizes = false, no_resume = false;
+};
+
+void RunTrain(TrainArgs& args) {
+  if (args.options.epochs < 1) ThrowInputError("--epochs", 0, "expected at least 1 epoch");
+  if (args.paper_sizes) args.config = evaluator::EvaluatorConfig::Paper();
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  motion::LoadOptions load;
+  load.joints = false;
+  std::fprintf(stderr, "evaluator: loading %s\n", args.dataset.c_str());
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  args.options.resume = !args.no_resume;
+  args.options.stop = &g_stop;
+  args.options.progress = [](int epoch, int epochs, int batch, int batches, double loss, double seconds) {
+    const double done = (epoch - 1) + static_cast<double>(batch) / batches;
+    const double rate = seconds > 0 ? done / seconds : 0.0;  // epochs per second (this run)
+    std::fprintf(stderr, "evaluator train: epoch %d/%d batch %d/%d loss %.4f  %.1f s, ETA %.0f s\n", epoch, epochs, batch,
+                 batches, loss, seconds, rate > 0 ? (epochs - done) / rate : 0.0);
+  };
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  const evaluator::TrainSummary summary = evaluator::Evaluator::Train(dataset, vectors, args.config, args.options, args.out);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (summary.resumed_epoch >= 0) {
+    std::printf("resumed at epoch %d batch %d\n", summary.resumed_epoch + 1, summary.resumed_batch);
+  }
+  if (summary.stopped) {
+    std::printf("interrupted after %d epochs: state saved to %s.state; run the same command to resume\n", summary.epochs_done,
+                args.out.c_str());
+    SetExitCode(130);
+    return;
+  }
+  std::printf("evaluator trained: %d epochs on %d caption pairs in %.1f s, last epoch loss %.4f -> %s\n", summary.epochs_done,
+              summary.pairs, summary.seconds, summary.last_epoch_loss, args.out.c_str());
+}
+
+struct ScoreArgs {
+  std::string evaluator, dataset, split = "test", out, word_vectors;
+  int replications = metrics::kDefaultReplications;
+  std::uint64_t seed = 0;
+  bool json = false;
+};
+
+void WriteEmbeddings(const std::string& path, const Eigen::MatrixXd& m) {
+  motion::WriteNpy(path, motion::NpyFromMatrix(motion::RowMatrixXd(m), motion::NpyDType::kFloat32));
+}
+
+void RunScore(const ScoreArgs& args) {
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  motion::LoadOptions load;
+  load.joints = false;
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  const evaluator::Evaluator model = evaluator::Evaluator::Load(args.evaluator, vectors, dataset.mean, dataset.std);
+  std::fprintf(stderr, "evaluator: %s\n", model.Describe().c_str());
+  const evaluator::EncodedSplit test = evaluator::EncodeSplit(model, dataset, args.split);
+  const evaluator::EncodedSplit train = evaluator::EncodeSplit(model, dataset, "train");
+  const evaluator::GenerationRow row = evaluator::GroundTruthRow(test, train.motion, args.seed, args.replications);
+  if (!args.out.empty()) {
+    std::filesystem::create_directories(args.out);
+    WriteEmbeddings(args.out + "/text_embeddings.npy", test.text);
+    WriteEmbeddings(args.out + "/motion_embeddings.npy", test.motion);
+    std::string pairs = "# text row, motion row, clip id, caption index\n";
+    for (size_t i = 0; i < test.pair_clip.size(); ++i) {
+      pairs += std::to_string(i) + " " + std::to_string(test.pair_motion[i]) + " " + test.clip_ids[static_cast<size_t>(test.pair_clip[i])] +
+               " " + std::to_string(test.pair_caption[i]) + "\n";
+    }
+    WriteFileAtomically(args.out + "/pairs.txt", pairs);
+    WriteFileAtomically(args.out + "/ground_truth.json", evaluator::RowJson(row).dump(2) + "\n");
+  }
+  if (args.json) {
+    std::printf("%s\n", evaluator::RowJson(row).dump(2).c_str());
+    return;
+  }
+  std::printf("Ground-Truth (%s split, %d clips, %d replications; FID against the train split's %lld motions):\n%s\n",
+              args.split.c_str(), row.clips, args.replications, static_cast<long long>(train.motion.rows()),
+              evaluator::RowText(row).c_str());
+}
+
+struct CheckArgs {
+  std::string evaluator, dataset, split = "test", word_vectors;
+  int replications = metrics::kDefaultReplications;
+  std::uint64_t seed = 0;
+};
+
+void RunCheck(const CheckArgs& args) {
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  motion::LoadOptions load;
+  load.joints = false;
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  const evaluator::Evaluator model = evaluator::Evaluator::Load(args.evaluator, vectors, dataset.mean, dataset.std);
+  std::fprintf(stderr, "evaluator: %s\n", model.Describe().c_str());
+  const evaluator::EvaluatorChecks checks = evaluator::RunEvaluatorChecks(model, dataset, args.split, args.seed, args.replications);
+  std::printf("%s", checks.report.c_str());
+  if (!checks.passed) SetExitCode(1);
+}
+
+void AddEvaluatorCommands(CLI::App& app) {
+  auto* group = app.add_subcommand("evaluator", "the text-motion evaluator: train, score, check");
+  group->require_subcommand(1);
+
+  auto train_args = std::make_shared<TrainArgs>();
+  auto* train = group->add_subcommand("train", "train the evaluator on a dataset's train split");
+  train->add_option("--dataset", train_args->dataset, "HumanML3D-layout dataset directory")->required();
+  train->add_option("--out", train_args->out, "checkpoint to write (its running state: <out>.state)")->required();
+  train->add_option("--epochs", train_args->options.epochs, "epochs")->capture_default_str();
+  train->add_option("--seed", train_args->options.seed, "seed (same seed and threads 1 -> identical weights)")->capture_default_str();
+  train->add_option("--batch", train_args->options.batch_size, "batch size")->capture_default_str();
+  train->add_option("--lr", train_args->options.learning_rate, "Adam learning rate")->capture_default_str();
+  train->add_option("--margin", train_args->options.margin, "contrastive margin")->capture_default_str();
+  train->add_option("--word-dropout", train_args->options.word_dropout, "probability of dropping a word vector")->capture_default_str();
+  train->add_option("--word-noise", train_args->options.word_noise, "noise std on word vectors, relative to their RMS")->capture_default_str();
+  train->add_option("--threads", train_args->options.threads, "torch threads (1 = bit-identical)")->capture_default_str();
+  train->add_option("--word-vectors", train_args->word_vectors, std::string("word vectors (default ") + evaluator::kDefaultWordVectors + ")");
+  train->add_option("--conv-hidden", train_args->config.conv_hidden, "channels of the first convolution")->capture_default_str();
+  train->add_option("--movement-dim", train_args->config.movement_dim, "channels of the second convolution")->capture_default_str();
+  train->add_option("--motion-hidden", train_args->config.motion_hidden, "motion GRU size")->capture_default_str();
+  train->add_option("--text-hidden", train_args->config.text_hidden, "text GRU size")->capture_default_str();
+  train->add_flag("--paper-sizes", train_args->paper_sizes, "T2M's sizes: 512, 512, 1024, 512");
+  train->add_flag("--no-resume", train_args->no_resume, "ignore an existing <out>.state");
+  train->callback([train_args] { RunTrain(*train_args); });
+
+  auto score_args = std::make_shared<ScoreArgs>();
+  auto* score = group->add_subcommand("score", "embeddings of a split and its Ground-Truth row");
+  score->add_option("--evaluator", score_args->evaluator, "checkpoint or TorchScript module")->required();
+  score->add_option("--dataset", score_args->dataset, "HumanML3D-layout dataset directory")->required();
+  score->add_option("--split", score_args->split, "split to score")->capture_default_str();
+  score->add_option("--out", score_args->out, "directory for the embeddings (.npy), pairs.txt and ground_truth.json");
+  score->add_option("--replications", score_args->replications, "replications for the 95% CI")->capture_default_str();
+  score->add_option("--seed", score_args->seed, "seed of the replications")->capture_default_str();
+  score->add_option("--word-vectors", score_args->word_vectors, "word vectors (default: the project's)");
+  score->add_flag("--json", score_args->json, "print the row as JSON");
+  score->callback([score_args] { RunScore(*score_args); });
+
+  auto check_args = std::make_shared<CheckArgs>();
+  auto* check = group->add_subcommand("check", "sanity figures: Ground-Truth, shuffled, noise, paraphrases");
+  check->add_option("--evaluator", check_args->evaluator, "checkpoint or TorchScript module")->required();
+  check->add_option("--dataset", check_args->dataset, "HumanML3D-layout dataset directory")->required();
+  check->add_option("--split", check_args->split, "split to check")->capture_default_str();
+  check->add_option("--replications", check_args->replications, "replications for the 95% CI")->capture_default_str();
+  check->add_option("--seed", check_args->seed, "seed of the replications")->capture_default_str();
+  check->add_option("--word-vectors", check_args->word_vectors, "word vectors (default: the project's)");
+  check->callback([check_args] { RunCheck(*check_args); });
+}
+
+}  // namespace
+
+const CommandRegistrar kRegisterEvaluator("evaluator", &AddEvaluatorCommands);
+
+}  // namespace rfb::cli
