@@ -302,11 +302,12 @@ ScenarioResult Spin(const RobotModel& model, const ParityOptions& p) {
   RequireFreeJoint(model, "spin");
   ScenarioResult r;
   r.id = "spin";
-  r.criterion = Format("no gravity, contact, damping, friction or joint limits, initial spin, no torque, %.1f s: angular momentum conserved to %.0e (relative) in both engines (MuJoCo with RK4; its drift with the model's integrator reported too); energy drift reported",
+  r.criterion = Format("no gravity, contact, damping, friction or joint limits, initial spin, no torque, %.1f s: angular momentum conserved to %.0e (relative) in both engines (both with RK4; MuJoCo's drift with the model's integrator reported too); energy drift reported",
                        p.spin_seconds, p.momentum_drift_max);
-  // The criterion runs use RK4 where the engine has it (MuJoCo): a first-order integrator
-  // drifts by O(dt) (MuJoCo Euler: ~6e-3 over 10 s at 1 ms on a G1-like tree), which is the
-  // integrator's error, not the dynamics'. The model's own integrator is reported alongside.
+  // The criterion runs use RK4 in both engines (MuJoCo's, and the Bullet backend's RK4 for the
+  // smooth dynamics, sim/bullet): a first-order integrator drifts by O(dt) (MuJoCo Euler: ~6e-3
+  // over 10 s at 1 ms on a G1-like tree), which is the integrator's error, not the dynamics'.
+  // The model's own integrator is reported alongside for MuJoCo.
   RobotModel conservative = ConservativeCopy(model);
   const Integrator model_integrator = model.options.integrator;
   conservative.options.integrator = Integrator::kRK4;

@@ -46,12 +46,12 @@ std::string Describe(const ScenarioResult& r) {
   return text;
 }
 
-// A scenario passes, with one known, reported gap. `spin`: Bullet's btMultiBody integrates with
-// semi-implicit Euler (the same first-order scheme as MuJoCo's Euler; its drift equals MuJoCo
-// Euler's to 6 digits on Euler models), which loses angular momentum at O(dt): about 7e-3 over
-// 10 s at 1 ms on the G1, above the 1e-3. `rfb sim parity` reports that as FAIL; here
-// MuJoCo (RK4) must meet 1e-3 and Bullet must stay within a first-order bound, so that a real
-// regression (a wrong inertia, a momentum leak) still fails the test.
+// A scenario passes. `spin` runs RK4 in both engines (the Bullet backend integrates the smooth
+// dynamics with RK4 when the model asks for it): over 10 s on the project G1 the angular momentum
+// drifts 2.6e-7 (Bullet) and 1.7e-7 (MuJoCo) at 1 ms, 6.6e-6 and 4.0e-6 at 5 ms, far inside the
+// issue's 1e-3, and `rfb sim parity` reports PASS. The branch below predates Bullet's RK4 (when
+// Bullet's semi-implicit Euler drifted ~7e-3): should `spin` fail, it still requires MuJoCo (RK4)
+// to meet 1e-3 and Bullet to stay within a first-order bound, so a momentum leak fails the test.
 void ExpectPasses(const ScenarioResult& r, const std::string& context = "") {
   if (r.id != "spin" || r.passed) {
     EXPECT_TRUE(r.passed) << context << Describe(r);
