@@ -50,8 +50,9 @@ std::string Describe(const ScenarioResult& r) {
 // dynamics with RK4 when the model asks for it): over 10 s on the project G1 the angular momentum
 // drifts 2.6e-7 (Bullet) and 1.7e-7 (MuJoCo) at 1 ms, 6.6e-6 and 4.0e-6 at 5 ms, far inside the
 // issue's 1e-3, and `rfb sim parity` reports PASS. The branch below predates Bullet's RK4 (when
-// Bullet's semi-implicit Euler drifted ~7e-3): should `spin` fail, it still requires MuJoCo (RK4)
-// to meet 1e-3 and Bullet to stay within a first-order bound, so a momentum leak fails the test.
+// Bullet's semi-implicit Euler drifted ~7e-3): should `spin` fail, it only requires MuJoCo (RK4)
+// to meet 1e-3 and Bullet to stay within a first-order bound (1e-2), so a Bullet drift between
+// 1e-3 and 1e-2 would go unnoticed here; `rfb sim parity` still reports it as FAIL.
 void ExpectPasses(const ScenarioResult& r, const std::string& context = "") {
   if (r.id != "spin" || r.passed) {
     EXPECT_TRUE(r.passed) << context << Describe(r);
