@@ -1,22 +1,88 @@
 // rfb motion import-bvh DIR --out DIR [--rig auto|bandai|cmu|lafan1|mixamo] [--unit auto|m|cm|mm|inch|cmu]
 //     [--up auto|y|z|-y|-z|x|-x] [--fps 20] [--seed S] [--overwrite]
 //   every .bvh under DIR -> a HumanML3D-layout dataset (methods/motion/bvh_import.h)
+// rfb motion check DIR [--skeleton auto|humanml3d|kit] [--max-errors N]
+//   validates a HumanML3D-layout dataset file by file (see RunMotionCheck); exit 0 clean,
+//   1 problems found, 2 DIR is not a readable dataset directory
 // rfb corpus make [--clips N] [--seed S] [--threads T] --out DIR [--overwrite]
 //   the embedded default synthetic text-motion corpus (methods/motion/corpus.h)
-// Progress goes to stderr, the summary to stdout.
+// Progress goes to stderr (stage, i/N, rate, ETA), the summary to stdout.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "bench/cli/commands.h"
 #include "methods/motion/bvh_import.h"
 #include "methods/motion/bvh_rigs.h"
 #include "methods/motion/corpus.h"
+#include "methods/motion/dataset.h"
+#include "methods/motion/features.h"
+#include "methods/motion/npy.h"
+#include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 
 namespace rfb::cli {
 namespace {
+
+namespace fs = std::filesystem;
+
+// Progress lines on stderr: "<what>: <stage> i/N (p%, r items/s, ETA s)", at most one per
+// second and per 10% step, plus the first and the last of each stage. Rate and ETA are per stage.
+class ProgressPrinter {
+ public:
+  ProgressPrinter(std::string what, std::string unit)
+      : what_(std::move(what)), unit_(std::move(unit)), stage_start_(std::chrono::steady_clock::now()),
+        last_call_(stage_start_) {}
+
+  void operator()(const std::string& stage, int done, int total) {
+    const auto now = std::chrono::steady_clock::now();
+    const auto previous_call = last_call_;
+    last_call_ = now;
+    if (stage != stage_) {
+      // Stages run one after the other: this one began when the previous one last reported
+      // (the first one when the printer was made).
+      stage_ = stage;
+      stage_start_ = previous_call;
+      last_print_ = now - std::chrono::hours(1);
+      last_done_ = -1;
+      last_decile_ = -1;
+    }
+    if (done == last_done_) return;
+    const int decile = total > 0 ? 10 * done / total : 10;
+    const double since_print = std::chrono::duration<double>(now - last_print_).count();
+    if (done != 0 && done != total && decile == last_decile_ && since_print < 1.0) return;
+    last_done_ = done;
+    last_decile_ = decile;
+    last_print_ = now;
+    const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
+    const int percent = total > 0 ? static_cast<int>(100LL * done / total) : 100;
+    std::string rate = "-", eta = "-";
+    if (done > 0 && elapsed > 0.0) {
+      const double per_s = done / elapsed;
+      rate = Format("%.0f", per_s);
+      eta = Format("%.1f s", (total - done) / per_s);
+    }
+    std::fprintf(stderr, "%s: %s %d/%d (%d%%, %s %s/s, %.1f s elapsed, ETA %s)\n", what_.c_str(), stage.c_str(), done,
+                 total, percent, rate.c_str(), unit_.c_str(), elapsed, eta.c_str());
+  }
+
+ private:
+  static std::string Format(const char* format, double value) {
+    char buffer[64];
+    std::snprintf(buffer, sizeof buffer, format, value);
+    return buffer;
+  }
+
+  std::string what_, unit_, stage_;
+  std::chrono::steady_clock::time_point stage_start_, last_call_, last_print_;
+  int last_done_ = -1, last_decile_ = -1;
+};
 
 double UnitMetres(const std::string& unit) {
   static const std::map<std::string, double> units = {{"auto", 0.0},   {"m", 1.0},        {"cm", 0.01},
@@ -65,21 +131,342 @@ void RunCorpusMake(const CorpusArgs& args) {
   options.clips = args.clips;
   options.seed = args.seed;
   options.threads = args.threads;
-  int last_percent = -1;
-  const auto start = std::chrono::steady_clock::now();
+  ProgressPrinter progress("corpus", "clips");
   const motion::CorpusSummary summary =
-      motion::WriteCorpus(args.output, options, args.overwrite, [&](const char* stage, int done, int total) {
-        const int percent = total > 0 ? 100 * done / total : 100;
-        if (percent / 10 == last_percent / 10 && done != total && done != 0) return;
-        last_percent = percent;
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::fprintf(stderr, "corpus: %s %d/%d (%d%%, %.1f s)\n", stage, done, total, percent, elapsed);
-      });
+      motion::WriteCorpus(args.output, options, args.overwrite,
+                          [&](const char* stage, int done, int total) { progress(stage, done, total); });
   std::printf("corpus: %d clips (%d flagged non-grounded/object, %d composite), %lld frames (%.1f min of motion)\n",
               summary.clips, summary.flagged, summary.composites, static_cast<long long>(summary.frames),
               summary.frames / 20.0 / 60.0);
   std::printf("corpus: generated in %.2f s (%.0f clips/s), written in %.2f s -> %s\n", summary.generation_s,
               summary.clips / std::max(1e-9, summary.generation_s), summary.writing_s, args.output.c_str());
+}
+
+// --- rfb motion check ----------------------------------------------------------------------
+
+struct CheckArgs {
+  std::string dir;
+  std::string skeleton = "auto";
+  double joint_tolerance_m = 1e-4;
+  int max_errors = 50;
+};
+
+// Problems found, each "file[:line]: what".
+struct Findings {
+  std::vector<std::string> errors, warnings;
+  void Error(const std::string& where, const std::string& what) { errors.push_back(FormatLocation(where, 0, what)); }
+  void Warning(const std::string& where, const std::string& what) { warnings.push_back(FormatLocation(where, 0, what)); }
+};
+
+std::set<std::string> FileStems(const fs::path& folder, const std::string& extension) {
+  std::set<std::string> stems;
+  if (!fs::is_directory(folder)) return stems;
+  try {
+    for (const auto& entry : fs::directory_iterator(folder))
+      if (entry.is_regular_file() && entry.path().extension() == extension) stems.insert(entry.path().stem().string());
+  } catch (const fs::filesystem_error& e) {
+    ThrowInputError(folder.string(), 0, std::string("cannot list the directory: ") + e.what());
+  }
+  return stems;
+}
+
+// "a, b, c, ..." of the first few of `ids`.
+std::string FirstFew(const std::vector<std::string>& ids, std::size_t few = 5) {
+  std::string out;
+  for (std::size_t i = 0; i < std::min(few, ids.size()); ++i) out += (i ? ", " : "") + ids[i];
+  if (ids.size() > few) out += ", ...";
+  return out;
+}
+
+const motion::SkeletonSpec& ChooseSkeleton(const std::string& choice, const fs::path& root,
+                                           const std::set<std::string>& feature_ids,
+                                           const std::set<std::string>& joint_ids) {
+  if (choice == "humanml3d") return motion::HumanML3DSkeleton();
+  if (choice == "kit") return motion::KitSkeleton();
+  if (choice != "auto") ThrowInputError("--skeleton", 0, "expected auto, humanml3d or kit, found '" + choice + "'");
+  // The first readable file decides: 263 or 251 feature columns, 22 or 21 joints.
+  for (const std::string& id : feature_ids) {
+    try {
+      const motion::NpyArray a = motion::ReadNpy((root / "new_joint_vecs" / (id + ".npy")).string());
+      if (a.shape.size() == 2 && a.shape[1] == motion::kKitFeatureDim) return motion::KitSkeleton();
+      if (a.shape.size() == 2 && a.shape[1] == motion::kHumanML3DFeatureDim) return motion::HumanML3DSkeleton();
+    } catch (const InputError&) {
+    }
+  }
+  for (const std::string& id : joint_ids) {
+    try {
+      const motion::NpyArray a = motion::ReadNpy((root / "new_joints" / (id + ".npy")).string());
+      if (a.shape.size() == 3 && a.shape[1] == motion::KitSkeleton().num_joints) return motion::KitSkeleton();
+      if (a.shape.size() == 3 && a.shape[1] == motion::HumanML3DSkeleton().num_joints) return motion::HumanML3DSkeleton();
+    } catch (const InputError&) {
+    }
+  }
+  return motion::HumanML3DSkeleton();
+}
+
+bool IsUpperCaseTag(const std::string& pos) {
+  return !pos.empty() && std::all_of(pos.begin(), pos.end(), [](unsigned char c) { return std::isupper(c) != 0; });
+}
+
+struct ClipCounts {
+  int clips = 0, complete = 0, captions = 0, outside_length = 0;
+  long long feature_rows = 0;
+};
+
+// One clip: its three files present and readable, shapes, finite values, features and joints of
+// the same length, the stored joints those recovered from the features, captions well formed.
+void CheckClip(const std::string& id, const fs::path& root, const motion::SkeletonSpec& skeleton, bool have_texts_dir,
+               const std::set<std::string>& feature_ids, const std::set<std::string>& joint_ids,
+               const std::set<std::string>& text_ids, double joint_tolerance, Findings& findings, ClipCounts& counts) {
+  const std::string features_path = (root / "new_joint_vecs" / (id + ".npy")).string();
+  const std::string joints_path = (root / "new_joints" / (id + ".npy")).string();
+  const std::string text_path = (root / "texts" / (id + ".txt")).string();
+  const bool has_features = feature_ids.count(id) > 0, has_joints = joint_ids.count(id) > 0;
+  const bool has_text = text_ids.count(id) > 0;
+  const std::string has = std::string(has_features ? "new_joint_vecs/" : has_joints ? "new_joints/" : "texts/") + id;
+  ++counts.clips;
+
+  motion::Features features;
+  motion::JointPositions joints;
+  bool features_ok = false, joints_ok = false;
+  if (!has_features) {
+    findings.Error(features_path, "missing (the clip has " + has + ")");
+  } else {
+    try {
+      features = motion::LoadFeatureFile(features_path, skeleton);
+      features_ok = features.rows() > 0;
+      if (!features_ok) findings.Error(features_path, "no frames");
+    } catch (const InputError& e) {
+      findings.errors.push_back(e.what());
+    }
+  }
+  if (!has_joints) {
+    findings.Error(joints_path, "missing (the clip has " + has + ")");
+  } else {
+    try {
+      joints = motion::LoadJointFile(joints_path, skeleton);
+      joints_ok = joints.rows() > 0;
+      if (!joints_ok) findings.Error(joints_path, "no frames");
+    } catch (const InputError& e) {
+      findings.errors.push_back(e.what());
+    }
+  }
+  if (features_ok) {
+    counts.feature_rows += features.rows();
+    // The reference loaders keep motions of 40 (KIT-ML: 24) to 199 frames; features have one row
+    // fewer than the motion has frames.
+    const long long frames = features.rows() + 1;
+    if (frames < (skeleton.name == "kit" ? 24 : 40) || frames >= 200) ++counts.outside_length;
+  }
+  if (features_ok && joints_ok) {
+    if (features.rows() != joints.rows()) {
+      findings.Error(joints_path, std::to_string(joints.rows()) + " frames, but " + features_path + " has " +
+                                      std::to_string(features.rows()) + " feature rows");
+    } else {
+      const motion::JointPositions recovered = motion::JointsFromFeatures(features, features_path);
+      Eigen::Index frame = 0;
+      const double worst = (recovered - joints).cwiseAbs().rowwise().maxCoeff().maxCoeff(&frame);
+      if (!(worst <= joint_tolerance))
+        findings.Error(joints_path, "differs from the joints recovered from " + features_path + " by up to " +
+                                        std::to_string(worst) + " " + skeleton.length_unit + " (frame " +
+                                        std::to_string(frame) + "; tolerance " + std::to_string(joint_tolerance) + ")");
+    }
+  }
+
+  bool captions_ok = false;
+  if (!have_texts_dir) {
+    captions_ok = false;  // reported once for the directory
+  } else if (!has_text) {
+    findings.Error(text_path, "missing (the clip has " + has + ")");
+  } else {
+    try {
+      const std::vector<motion::Caption> captions =
+          motion::ParseCaptions(ReadFileToString(text_path), text_path);
+      counts.captions += static_cast<int>(captions.size());
+      captions_ok = !captions.empty();
+      if (captions.empty()) findings.Error(text_path, "no captions");
+      for (std::size_t c = 0; c < captions.size(); ++c) {
+        const motion::Caption& caption = captions[c];
+        const std::string which = "caption " + std::to_string(c + 1);
+        if (caption.tokens.empty()) {
+          findings.Error(text_path, which + " has no word/POS tokens");
+          captions_ok = false;
+        }
+        for (const motion::CaptionToken& token : caption.tokens) {
+          if (!IsUpperCaseTag(token.pos)) {
+            findings.Error(text_path, which + ": token '" + token.word + "/" + token.pos +
+                                          "' has no upper-case part-of-speech tag (NOUN, VERB, ...)");
+            captions_ok = false;
+            break;
+          }
+        }
+        if (features_ok && !caption.WholeClip()) {
+          const auto [begin, end] = motion::CaptionFrameRange(caption, static_cast<int>(features.rows()), skeleton.fps);
+          if (begin >= end) {
+            findings.Error(text_path, which + ": crop " + std::to_string(caption.start_s) + "-" +
+                                          std::to_string(caption.end_s) + " s lies outside the " +
+                                          std::to_string(features.rows() / skeleton.fps) + " s clip");
+            captions_ok = false;
+          }
+        }
+      }
+    } catch (const InputError& e) {
+      findings.errors.push_back(e.what());
+    }
+  }
+  if (features_ok && joints_ok && captions_ok) ++counts.complete;
+}
+
+// Split files: present (train, val, test), valid ids, no duplicates, every id a clip, train / val
+// / test disjoint, train_val = train + val when present.
+std::map<std::string, std::vector<std::string>> CheckSplits(const fs::path& root, const std::set<std::string>& clips,
+                                                            Findings& findings) {
+  std::map<std::string, std::vector<std::string>> splits;
+  for (const std::string& name : motion::SplitNames()) {
+    const fs::path path = root / (name + ".txt");
+    if (!fs::is_regular_file(path)) {
+      if (name == "train" || name == "val" || name == "test") findings.Error(path.string(), "missing split file");
+      continue;
+    }
+    std::vector<std::string> ids;
+    try {
+      ids = motion::ReadSplitFile(path.string());
+    } catch (const InputError& e) {
+      findings.errors.push_back(e.what());
+      continue;
+    }
+    std::set<std::string> seen;
+    std::vector<std::string> duplicates, unknown;
+    for (const std::string& id : ids) {
+      if (!seen.insert(id).second) duplicates.push_back(id);
+      if (!clips.count(id)) unknown.push_back(id);
+    }
+    if (!duplicates.empty())
+      findings.Error(path.string(), std::to_string(duplicates.size()) + " duplicate ids (" + FirstFew(duplicates) + ")");
+    if (!unknown.empty())
+      findings.Error(path.string(), std::to_string(unknown.size()) + " of " + std::to_string(ids.size()) +
+                                        " ids have no clip in new_joint_vecs/ or new_joints/ (" + FirstFew(unknown) + ")");
+    splits[name] = std::move(ids);
+  }
+  const std::vector<std::string> parts = {"train", "val", "test"};
+  for (std::size_t a = 0; a < parts.size(); ++a)
+    for (std::size_t b = a + 1; b < parts.size(); ++b) {
+      if (!splits.count(parts[a]) || !splits.count(parts[b])) continue;
+      const std::set<std::string> first(splits[parts[a]].begin(), splits[parts[a]].end());
+      std::vector<std::string> both;
+      for (const std::string& id : splits[parts[b]])
+        if (first.count(id)) both.push_back(id);
+      if (!both.empty())
+        findings.Error((root / (parts[b] + ".txt")).string(), std::to_string(both.size()) + " ids are also in " +
+                                                                  parts[a] + ".txt (" + FirstFew(both) + ")");
+    }
+  if (splits.count("train_val") && splits.count("train") && splits.count("val")) {
+    std::set<std::string> expected(splits["train"].begin(), splits["train"].end());
+    expected.insert(splits["val"].begin(), splits["val"].end());
+    if (std::set<std::string>(splits["train_val"].begin(), splits["train_val"].end()) != expected)
+      findings.Error((root / "train_val.txt").string(), "is not train.txt + val.txt");
+  }
+  std::vector<std::string> unassigned;
+  if (splits.count("train") || splits.count("val") || splits.count("test")) {
+    std::set<std::string> assigned;
+    for (const std::string& part : parts)
+      if (splits.count(part)) assigned.insert(splits[part].begin(), splits[part].end());
+    for (const std::string& id : clips)
+      if (!assigned.count(id)) unassigned.push_back(id);
+  }
+  if (!unassigned.empty())
+    findings.Warning(root.string(), std::to_string(unassigned.size()) + " clips are in none of train/val/test (" +
+                                        FirstFew(unassigned) + ")");
+  return splits;
+}
+
+void CheckStatistics(const fs::path& root, const motion::SkeletonSpec& skeleton, Findings& findings) {
+  for (const char* stat : {"Mean", "Std"}) {
+    const fs::path path = root / (std::string(stat) + ".npy");
+    if (!fs::is_regular_file(path)) {
+      findings.Warning(path.string(), "missing (features cannot be normalised)");
+      continue;
+    }
+    try {
+      const motion::NpyArray array = motion::ReadNpy(path.string());
+      if (array.shape != std::vector<std::int64_t>{skeleton.FeatureDim()}) {
+        findings.Error(path.string(), "expected shape (" + std::to_string(skeleton.FeatureDim()) + ",)");
+        continue;
+      }
+      const Eigen::VectorXd values = motion::MatrixFromNpy(array).row(0).transpose();
+      if (!values.allFinite()) findings.Error(path.string(), "non-finite value");
+      else if (std::string(stat) == "Std" && (values.array() <= 0.0).any())
+        findings.Error(path.string(), std::to_string((values.array() <= 0.0).count()) + " columns are <= 0");
+    } catch (const InputError& e) {
+      findings.errors.push_back(e.what());
+    }
+  }
+}
+
+void PrintFindings(const char* kind, const std::vector<std::string>& lines, int max_lines) {
+  if (lines.empty()) return;
+  std::printf("%s (%zu):\n", kind, lines.size());
+  for (std::size_t i = 0; i < lines.size() && static_cast<int>(i) < max_lines; ++i) std::printf("  %s\n", lines[i].c_str());
+  if (static_cast<int>(lines.size()) > max_lines) std::printf("  ... and %zu more\n", lines.size() - max_lines);
+}
+
+// Unreadable input (no directory, no new_joint_vecs/ or new_joints/, an unlistable folder) is an
+// InputError (exit 2); every problem inside the dataset is reported and gives exit 1.
+void RunMotionCheck(const CheckArgs& args) {
+  if (args.max_errors < 0) ThrowInputError("--max-errors", 0, "expected a count >= 0");
+  const fs::path root(args.dir);
+  if (!fs::is_directory(root)) ThrowInputError(args.dir, 0, "expected a dataset directory");
+  const bool have_features = fs::is_directory(root / "new_joint_vecs"), have_joints = fs::is_directory(root / "new_joints");
+  if (!have_features && !have_joints)
+    ThrowInputError(args.dir, 0, "expected new_joint_vecs/ or new_joints/ in a HumanML3D-layout directory");
+  const bool have_texts = fs::is_directory(root / "texts");
+  const std::set<std::string> feature_ids = FileStems(root / "new_joint_vecs", ".npy");
+  const std::set<std::string> joint_ids = FileStems(root / "new_joints", ".npy");
+  const std::set<std::string> text_ids = FileStems(root / "texts", ".txt");
+  const motion::SkeletonSpec& skeleton = ChooseSkeleton(args.skeleton, root, feature_ids, joint_ids);
+  const double joint_tolerance = args.joint_tolerance_m * (skeleton.length_unit == "mm" ? 1000.0 : 1.0);
+
+  Findings findings;
+  if (!have_features) findings.Error((root / "new_joint_vecs").string(), "missing directory");
+  if (!have_joints) findings.Error((root / "new_joints").string(), "missing directory");
+  if (!have_texts) findings.Error((root / "texts").string(), "missing directory (no captions)");
+
+  std::set<std::string> clip_ids = feature_ids;  // a clip: an id with motion (features or joints)
+  clip_ids.insert(joint_ids.begin(), joint_ids.end());
+  std::set<std::string> all_ids = clip_ids;
+  all_ids.insert(text_ids.begin(), text_ids.end());
+
+  ClipCounts counts;
+  ProgressPrinter progress("check", "clips");
+  int done = 0;
+  const int total = static_cast<int>(all_ids.size());
+  progress("clips", 0, total);
+  for (const std::string& id : all_ids) {
+    CheckClip(id, root, skeleton, have_texts, feature_ids, joint_ids, text_ids, joint_tolerance, findings, counts);
+    progress("clips", ++done, total);
+  }
+  const auto splits = CheckSplits(root, clip_ids, findings);
+  CheckStatistics(root, skeleton, findings);
+  if (counts.outside_length > 0)
+    findings.Warning(root.string(), std::to_string(counts.outside_length) +
+                                        " clips are shorter than " + (skeleton.name == "kit" ? "24" : "40") +
+                                        " or longer than 199 frames (the reference loaders drop them)");
+
+  std::printf("%s: %s skeleton (%d-d features, %d joints, %.4g fps)\n", args.dir.c_str(), skeleton.name.c_str(),
+              skeleton.FeatureDim(), skeleton.num_joints, skeleton.fps);
+  std::printf("clips: %d (%d complete: features, joints and captions), %lld feature rows (%.1f min), %d captions\n",
+              counts.clips, counts.complete, counts.feature_rows, counts.feature_rows / skeleton.fps / 60.0,
+              counts.captions);
+  std::string split_line;
+  for (const std::string& name : motion::SplitNames())
+    if (const auto it = splits.find(name); it != splits.end())
+      split_line += (split_line.empty() ? "" : ", ") + name + " " + std::to_string(it->second.size());
+  std::printf("splits: %s\n", split_line.empty() ? "none" : split_line.c_str());
+  PrintFindings("errors", findings.errors, args.max_errors);
+  PrintFindings("warnings", findings.warnings, args.max_errors);
+  std::printf("check: %zu error%s, %zu warning%s -> %s\n", findings.errors.size(), findings.errors.size() == 1 ? "" : "s",
+              findings.warnings.size(), findings.warnings.size() == 1 ? "" : "s", findings.errors.empty() ? "OK" : "FAIL");
+  if (!findings.errors.empty()) SetExitCode(1);
 }
 
 void AddMotionCommands(CLI::App& app) {
@@ -98,6 +485,18 @@ void AddMotionCommands(CLI::App& app) {
   import_bvh->add_option("--seed", import_args->seed, "seed for splits and caption choices")->capture_default_str();
   import_bvh->add_flag("--overwrite", import_args->overwrite, "replace an existing output directory");
   import_bvh->callback([import_args] { RunImportBvh(*import_args); });
+
+  auto check_args = std::make_shared<CheckArgs>();
+  auto* check = motion->add_subcommand("check", "validate a HumanML3D-layout dataset directory (exit 1 on problems)");
+  check->add_option("dir", check_args->dir, "dataset directory")->required();
+  check->add_option("--skeleton", check_args->skeleton, "auto|humanml3d|kit (auto: from the files' shapes)")
+      ->capture_default_str();
+  check->add_option("--joint-tolerance", check_args->joint_tolerance_m,
+                    "largest difference between new_joints and the joints recovered from the features, m")
+      ->capture_default_str();
+  check->add_option("--max-errors", check_args->max_errors, "errors (and warnings) listed; the count is always shown")
+      ->capture_default_str();
+  check->callback([check_args] { RunMotionCheck(*check_args); });
 
   auto* corpus = app.add_subcommand("corpus", "the embedded synthetic text-motion corpus");
   corpus->require_subcommand(1);

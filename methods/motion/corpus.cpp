@@ -229,7 +229,12 @@ std::vector<CorpusClip> GenerateCorpus(const CorpusOptions& options, const std::
   };
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  if (threads == 1 || !progress) {
+  if (threads == 1) {  // on the calling thread: progress after every clip
+    for (int i = 0; i < total; ++i) {
+      clips[static_cast<size_t>(i)] = GenerateCorpusClip(options.seed, i, options);
+      if (progress) progress(i + 1, total);
+    }
+  } else if (!progress) {
     work();
   } else {
     while (done.load() < total) {
@@ -311,6 +316,9 @@ CorpusSummary WriteCorpus(const std::string& dir, const CorpusOptions& options, 
   if (progress) progress("write", 0, static_cast<int>(to_write.size()));
   WriteOptions write_options;
   write_options.overwrite = overwrite;
+  write_options.progress = [&](int done, int total) {
+    if (progress) progress("write", done, total);
+  };
   WriteHumanML3DDataset(dir, to_write, splits, write_options);
   WriteFileAtomically((std::filesystem::path(dir) / "corpus.json").string(), meta.dump(1) + "\n");
   if (progress) progress("write", static_cast<int>(to_write.size()), static_cast<int>(to_write.size()));

@@ -337,6 +337,14 @@ Dataset LoadDataset(const std::string& dir, const SkeletonSpec& skeleton, const 
   return dataset;
 }
 
+Features LoadFeatureFile(const std::string& path, const SkeletonSpec& skeleton) { return LoadFeatures(path, skeleton); }
+JointPositions LoadJointFile(const std::string& path, const SkeletonSpec& skeleton) { return LoadJoints(path, skeleton); }
+std::vector<std::string> ReadSplitFile(const std::string& path) { return ReadIdList(path); }
+const std::vector<std::string>& SplitNames() {
+  static const std::vector<std::string> names(std::begin(kSplitNames), std::end(kSplitNames));
+  return names;
+}
+
 Dataset LoadHumanML3D(const std::string& dir, const LoadOptions& options) { return LoadDataset(dir, HumanML3DSkeleton(), options); }
 Dataset LoadKitML(const std::string& dir, const LoadOptions& options) { return LoadDataset(dir, KitSkeleton(), options); }
 
@@ -460,6 +468,7 @@ WriteSummary WriteHumanML3DDataset(const std::string& dir, const std::vector<Cli
       WriteFileAtomically((staging / "texts" / (clip.id + ".txt")).string(), text);
       summary.feature_rows += stored.rows();
       if (train.count(clip.id)) train_stats.Add(stored);
+      if (options.progress) options.progress(static_cast<int>(&clip - clips.data()) + 1, static_cast<int>(clips.size()));
     }
     summary.clips = static_cast<int>(clips.size());
 

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <string_view>
@@ -87,6 +88,15 @@ Dataset LoadHumanML3D(const std::string& dir, const LoadOptions& options = {});
 Dataset LoadKitML(const std::string& dir, const LoadOptions& options = {});
 Dataset LoadDataset(const std::string& dir, const SkeletonSpec& skeleton, const LoadOptions& options = {});
 
+// Single files, with the loader's checks (InputError naming the file): a features .npy
+// (frames x FeatureDim, finite), a joints .npy (frames x J x 3, finite), a split file (one valid
+// id per line, blank lines skipped). For tools that check a directory file by file.
+Features LoadFeatureFile(const std::string& path, const SkeletonSpec& skeleton);
+JointPositions LoadJointFile(const std::string& path, const SkeletonSpec& skeleton);
+std::vector<std::string> ReadSplitFile(const std::string& path);
+// The split files of the layout, in order: train, val, test, train_val, all.
+const std::vector<std::string>& SplitNames();
+
 // --- Writing ------------------------------------------------------------------------------
 
 struct ClipToWrite {
@@ -104,6 +114,8 @@ struct WriteOptions {
   FeatureOptions features;                    // skeleton and target bone lengths
   NpyDType dtype = NpyDType::kFloat32;        // HumanML3D stores float32
   bool overwrite = false;                     // replace an existing directory
+  // Called after each clip's files are written: (clips done, clips in all), calling thread.
+  std::function<void(int, int)> progress;
 };
 
 struct WriteSummary {
