@@ -132,4 +132,13 @@ Eigen::Matrix<double, 1, Eigen::Dynamic> RestPose(const SkeletonSpec& skeleton, 
 Eigen::Vector3d ToRobotWorld(const Eigen::Vector3d& h) { return {h.z(), h.x(), h.y()}; }
 Eigen::Vector3d FromRobotWorld(const Eigen::Vector3d& r) { return {r.y(), r.z(), r.x()}; }
 
+JointPositions ToRobotWorld(const JointPositions& human) {
+  if (human.cols() % 3 != 0) throw std::invalid_argument("ToRobotWorld: columns must be 3 per joint");
+  JointPositions robot(human.rows(), human.cols());
+  for (Eigen::Index t = 0; t < human.rows(); ++t)
+    for (Eigen::Index c = 0; c < human.cols(); c += 3)
+      robot.row(t).segment<3>(c) = ToRobotWorld(Eigen::Vector3d(human.row(t).segment<3>(c).transpose())).transpose();
+  return robot;
+}
+
 }  // namespace rfb::motion

@@ -84,5 +84,7 @@ Eigen::Matrix<double, 1, Eigen::Dynamic> RestPose(const SkeletonSpec& skeleton, 
 // facing direction +Z maps to the robot's +X, up maps to up. The one place where frames change.
 Eigen::Vector3d ToRobotWorld(const Eigen::Vector3d& human);
 Eigen::Vector3d FromRobotWorld(const Eigen::Vector3d& robot);
+// The same conversion for every joint of every frame (any joint count: columns = 3 * joints).
+JointPositions ToRobotWorld(const JointPositions& human);
 
 }  // namespace rfb::motion

@@ -1,0 +1,312 @@
+// rfb retarget IN_DATASET --out DIR [--model FILE] [--ids a,b,...] [--clips N] [--velocity-limit]
+//     [--fps 50] [--report] [--overwrite]
+//   every clip of a HumanML3D-layout dataset -> a G1 reference motion (methods/retarget):
+//     DIR/retarget.json          the settings (a rerun with other settings is refused)
+//     DIR/motions/<id>.npz       the reference (reference_file.h: mjlab/BeyondMimic fields)
+//     DIR/quality/<id>.json      its quality (quality.h); written last, so it marks the clip done
+//   A rerun skips clips that are done (resume after an interruption); every file is written
+//   atomically. --report adds DIR/report.json and DIR/report.md: per clip and pooled quality,
+//   with the human source's Penetrate/Float/Skate beside the robot's.
+// Progress goes to stderr (i/N, clips/s, frames/s, ETA), the summary to stdout.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench/cli/commands.h"
+#include "methods/motion/dataset.h"
+#include "methods/motion/features.h"
+#include "methods/retarget/quality.h"
+#include "methods/retarget/reference_file.h"
+#include "methods/retarget/retarget.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+
+namespace rfb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct RetargetArgs {
+  std::string input, output, model = "data/robots/g1/g1_29dof.xml", ids;
+  int clips = 0;
+  double fps = 50.0;
+  bool velocity_limit = false, report = false, overwrite = false;
+};
+
+json ArtifactsJson(const metrics::PhysicsArtifacts& a) {
+  return {{"penetrate_mm", a.penetrate_mm}, {"float_mm", a.float_mm}, {"skate_mm_per_frame", a.skate_mm}};
+}
+metrics::PhysicsArtifacts ArtifactsFromJson(const json& j) {
+  metrics::PhysicsArtifacts a;
+  a.penetrate_mm = j.at("penetrate_mm").get<double>();
+  a.float_mm = j.at("float_mm").get<double>();
+  a.skate_mm = j.at("skate_mm_per_frame").get<double>();
+  return a;
+}
+
+json QualityJson(const retarget::ClipQuality& q) {
+  json keypoints = json::object();
+  for (std::size_t k = 0; k < q.keypoint_names.size(); ++k)
+    keypoints[q.keypoint_names[k]] = {{"mean_m", q.keypoint_mean_error_m[k]}, {"max_m", q.keypoint_max_error_m[k]}};
+  json order = q.keypoint_names;
+  return {{"id", q.id},
+          {"frames", q.frames},
+          {"source_frames", q.source_frames},
+          {"height_ratio", q.height_ratio},
+          {"ground_shift_m", q.ground_shift_m},
+          {"keypoint_order", order},
+          {"keypoint_error", keypoints},
+          {"feet_mean_error_m", q.feet_mean_error_m},
+          {"pelvis_mean_error_m", q.pelvis_mean_error_m},
+          {"mean_error_m", q.mean_error_m},
+          {"joint_limit_violations", q.joint_limit_violations},
+          {"max_limit_excess_rad", q.max_limit_excess_rad},
+          {"robot_feet", ArtifactsJson(q.robot)},
+          {"robot_sole_sites", ArtifactsJson(q.robot_sole_sites)},
+          {"human_feet", ArtifactsJson(q.human)},
+          {"stances", q.stances},
+          {"stances_over_1cm", q.stances_over_1cm},
+          {"max_stance_drift_m", q.max_stance_drift_m},
+          {"peak_joint_speed_rad_s", q.peak_joint_speed_rad_s},
+          {"peak_joint", q.peak_joint},
+          {"non_converged_frames", q.non_converged_frames},
+          {"speed_limited_frames", q.speed_limited_frames},
+          {"mean_iterations", q.mean_iterations}};
+}
+
+retarget::ClipQuality QualityFromJson(const json& j) {
+  retarget::ClipQuality q;
+  q.id = j.at("id").get<std::string>();
+  q.frames = j.at("frames").get<int>();
+  q.source_frames = j.at("source_frames").get<int>();
+  q.height_ratio = j.at("height_ratio").get<double>();
+  q.ground_shift_m = j.at("ground_shift_m").get<double>();
+  q.keypoint_names = j.at("keypoint_order").get<std::vector<std::string>>();
+  for (const std::string& name : q.keypoint_names) {
+    q.keypoint_mean_error_m.push_back(j.at("keypoint_error").at(name).at("mean_m").get<double>());
+    q.keypoint_max_error_m.push_back(j.at("keypoint_error").at(name).at("max_m").get<double>());
+  }
+  q.feet_mean_error_m = j.at("feet_mean_error_m").get<double>();
+  q.pelvis_mean_error_m = j.at("pelvis_mean_error_m").get<double>();
+  q.mean_error_m = j.at("mean_error_m").get<double>();
+  q.joint_limit_violations = j.at("joint_limit_violations").get<int>();
+  q.max_limit_excess_rad = j.at("max_limit_excess_rad").get<double>();
+  q.robot = ArtifactsFromJson(j.at("robot_feet"));
+  q.robot_sole_sites = ArtifactsFromJson(j.at("robot_sole_sites"));
+  q.human = ArtifactsFromJson(j.at("human_feet"));
+  q.stances = j.at("stances").get<int>();
+  q.stances_over_1cm = j.at("stances_over_1cm").get<int>();
+  q.max_stance_drift_m = j.at("max_stance_drift_m").get<double>();
+  q.peak_joint_speed_rad_s = j.at("peak_joint_speed_rad_s").get<double>();
+  q.peak_joint = j.at("peak_joint").get<std::string>();
+  q.non_converged_frames = j.at("non_converged_frames").get<std::vector<int>>();
+  q.speed_limited_frames = j.at("speed_limited_frames").get<int>();
+  q.mean_iterations = j.at("mean_iterations").get<double>();
+  return q;
+}
+
+json SummaryJson(const retarget::QualitySummary& s) {
+  json keypoints = json::object();
+  for (std::size_t k = 0; k < s.keypoint_names.size(); ++k) keypoints[s.keypoint_names[k]] = s.keypoint_mean_error_m[k];
+  return {{"clips", s.clips},
+          {"frames", s.frames},
+          {"keypoint_mean_error_m", keypoints},
+          {"feet_mean_error_m", s.feet_mean_error_m},
+          {"pelvis_mean_error_m", s.pelvis_mean_error_m},
+          {"mean_error_m", s.mean_error_m},
+          {"joint_limit_violations", s.joint_limit_violations},
+          {"robot_feet", ArtifactsJson(s.robot)},
+          {"robot_sole_sites", ArtifactsJson(s.robot_sole_sites)},
+          {"human_feet", ArtifactsJson(s.human)},
+          {"stances", s.stances},
+          {"stances_over_1cm", s.stances_over_1cm},
+          {"max_stance_drift_m", s.max_stance_drift_m},
+          {"peak_joint_speed_rad_s", s.peak_joint_speed_rad_s},
+          {"non_converged_frames", s.non_converged_frames},
+          {"clips_with_non_converged_frames", s.clips_with_non_converged_frames},
+          {"speed_limited_frames", s.speed_limited_frames}};
+}
+
+std::string ReportMarkdown(const retarget::QualitySummary& s, const std::vector<retarget::ClipQuality>& clips,
+                           const std::string& input) {
+  std::ostringstream md;
+  char line[1024];
+  md << "# Retargeting quality\n\n";
+  md << "Source: `" << input << "`, " << s.clips << " clips, " << s.frames << " frames at the output rate.\n\n";
+  md << "Keypoint error: distance of the G1 keypoint sites to the scaled human targets. Feet (Penetrate, "
+        "Float in mm, Skate in mm per source frame): bench/metrics physics artifacts, robot heel and toe "
+        "sites resampled to the source frame times, human HumanML3D feet.\n\n";
+  md << "## Pooled\n\n| quantity | value |\n| --- | --- |\n";
+  std::snprintf(line, sizeof line,
+                "| mean keypoint error, feet | %.4f m |\n| mean keypoint error, pelvis | %.4f m |\n"
+                "| mean keypoint error, all | %.4f m |\n| joint-limit violations | %lld |\n"
+                "| Penetrate robot / human | %.3f / %.3f mm |\n| Float robot / human | %.3f / %.3f mm |\n"
+                "| Skate robot / human | %.4f / %.4f mm/frame |\n| stances (> 1 cm robot foot drift) | %d (%d) |\n"
+                "| largest stance drift | %.4f m |\n| peak joint speed | %.2f rad/s |\n"
+                "| IK frames not converged | %lld (in %d clips) |\n| frames held by the speed limit | %lld |\n\n",
+                s.feet_mean_error_m, s.pelvis_mean_error_m, s.mean_error_m, s.joint_limit_violations, s.robot.penetrate_mm,
+                s.human.penetrate_mm, s.robot.float_mm, s.human.float_mm, s.robot.skate_mm, s.human.skate_mm, s.stances,
+                s.stances_over_1cm, s.max_stance_drift_m, s.peak_joint_speed_rad_s, s.non_converged_frames,
+                s.clips_with_non_converged_frames, s.speed_limited_frames);
+  md << line;
+  md << "Per keypoint (mean, m):";
+  for (std::size_t k = 0; k < s.keypoint_names.size(); ++k) {
+    std::snprintf(line, sizeof line, " %s %.4f%s", s.keypoint_names[k].c_str(), s.keypoint_mean_error_m[k],
+                  k + 1 < s.keypoint_names.size() ? "," : ".\n\n");
+    md << line;
+  }
+  md << "## Per clip\n\n| clip | frames | feet m | pelvis m | all m | limit viol. | pen. robot/human | float robot/human "
+        "| skate robot/human | max stance drift m | peak speed rad/s | not converged |\n"
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const retarget::ClipQuality& q : clips) {
+    std::snprintf(line, sizeof line,
+                  "| %s | %d | %.4f | %.4f | %.4f | %d | %.2f / %.2f | %.2f / %.2f | %.3f / %.3f | %.4f | %.1f (%s) | %zu |\n",
+                  q.id.c_str(), q.frames, q.feet_mean_error_m, q.pelvis_mean_error_m, q.mean_error_m,
+                  q.joint_limit_violations, q.robot.penetrate_mm, q.human.penetrate_mm, q.robot.float_mm, q.human.float_mm,
+                  q.robot.skate_mm, q.human.skate_mm, q.max_stance_drift_m, q.peak_joint_speed_rad_s, q.peak_joint.c_str(),
+                  q.non_converged_frames.size());
+    md << line;
+  }
+  return md.str();
+}
+
+std::vector<std::string> SplitIds(const std::string& list) {
+  std::vector<std::string> ids;
+  std::stringstream stream(list);
+  for (std::string id; std::getline(stream, id, ',');)
+    if (!id.empty()) ids.push_back(id);
+  return ids;
+}
+
+void RunRetarget(const RetargetArgs& args) {
+  if (!(args.fps > 0) || args.fps > 1000) ThrowInputError("--fps", 0, "expected a frame rate in (0, 1000]");
+  if (args.clips < 0) ThrowInputError("--clips", 0, "expected a non-negative number of clips");
+  retarget::RetargetOptions options;
+  options.model_path = args.model;
+  options.output_fps = args.fps;
+  options.velocity_limit = args.velocity_limit;
+  const retarget::Retargeter retargeter(options);
+
+  motion::LoadOptions list_options;
+  list_options.features = list_options.joints = list_options.captions = false;
+  list_options.ids = SplitIds(args.ids);
+  const motion::Dataset listing = motion::LoadHumanML3D(args.input, list_options);
+  std::vector<std::string> ids;
+  for (const motion::MotionClip& clip : listing.clips) ids.push_back(clip.id);
+  if (args.clips > 0 && static_cast<int>(ids.size()) > args.clips) ids.resize(args.clips);
+  if (ids.empty()) ThrowInputError(args.input, 0, "no clips to retarget");
+
+  const fs::path out(args.output);
+  const json settings = {{"model", fs::absolute(args.model).lexically_normal().string()},
+                         {"input", fs::absolute(args.input).lexically_normal().string()},
+                         {"output_fps", args.fps},
+                         {"velocity_limit", args.velocity_limit},
+                         {"max_joint_speed_rad_s", options.max_joint_speed},
+                         {"max_iterations", options.max_iterations},
+                         {"convergence_tolerance", options.convergence_tolerance}};
+  const fs::path settings_path = out / "retarget.json";
+  if (fs::exists(settings_path) && !args.overwrite) {
+    const json previous = json::parse(ReadFileToString(settings_path.string()), nullptr, false);
+    if (previous != settings)
+      ThrowInputError(settings_path.string(), 0, "made with other settings; use another --out or --overwrite");
+  }
+  if (args.overwrite && fs::exists(out)) {
+    fs::remove_all(out / "motions");
+    fs::remove_all(out / "quality");
+    fs::remove(out / "report.json");
+    fs::remove(out / "report.md");
+  }
+  fs::create_directories(out / "motions");
+  fs::create_directories(out / "quality");
+  WriteFileAtomically(settings_path.string(), settings.dump(2) + "\n");
+
+  const auto start = std::chrono::steady_clock::now();
+  long long frames_done = 0;
+  int retargeted = 0, skipped = 0;
+  double last_print = -1.0;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::string& id = ids[i];
+    const fs::path quality_path = out / "quality" / (id + ".json");
+    if (fs::exists(quality_path) && fs::exists(out / "motions" / (id + ".npz"))) {
+      ++skipped;
+      continue;
+    }
+    motion::LoadOptions clip_options;
+    clip_options.captions = false;
+    clip_options.ids = {id};
+    motion::Dataset one = motion::LoadHumanML3D(args.input, clip_options);
+    motion::MotionClip& clip = one.clips.at(0);
+    if (clip.joints.rows() == 0 && clip.features.rows() > 0) clip.joints = motion::JointsFromFeatures(clip.features, id);
+    const std::string source = (fs::path(args.input) / "new_joints" / (id + ".npy")).string();
+    const retarget::ReferenceMotion reference = retargeter.Retarget(clip.joints, source);
+    const retarget::ClipQuality quality =
+        retarget::EvaluateReference(id, reference, clip.joints, options.input_fps, retargeter.model());
+    retarget::WriteReferenceNpz((out / "motions" / (id + ".npz")).string(), reference);
+    WriteFileAtomically(quality_path.string(), QualityJson(quality).dump(2) + "\n");
+    ++retargeted;
+    frames_done += reference.num_frames();
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (elapsed - last_print >= 1.0 || i + 1 == ids.size()) {
+      last_print = elapsed;
+      const double rate = retargeted / std::max(elapsed, 1e-9);
+      const double eta = (ids.size() - i - 1) / std::max(rate, 1e-9);
+      std::fprintf(stderr, "retarget: %zu/%zu %s (%.1f clips/s, %.0f frames/s, ETA %.0f s)\n", i + 1, ids.size(), id.c_str(),
+                   rate, frames_done / std::max(elapsed, 1e-9), eta);
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("retarget: %d clips retargeted (%lld frames at %.4g fps) in %.2f s, %d already done -> %s\n", retargeted,
+              frames_done, args.fps, seconds, skipped, args.output.c_str());
+
+  // Pooled quality over every selected clip (including those done by an earlier run).
+  std::vector<retarget::ClipQuality> qualities;
+  for (const std::string& id : ids) {
+    const std::string path = (out / "quality" / (id + ".json")).string();
+    const json j = json::parse(ReadFileToString(path), nullptr, false);
+    if (j.is_discarded()) ThrowInputError(path, 0, "not valid JSON (delete it to retarget the clip again)");
+    qualities.push_back(QualityFromJson(j));
+  }
+  const retarget::QualitySummary summary = retarget::SummarizeQuality(qualities);
+  std::printf("retarget: keypoint error feet %.4f m, pelvis %.4f m, all %.4f m; joint-limit violations %lld; "
+              "skate robot %.4f / human %.4f mm/frame, penetrate %.3f / %.3f mm\n",
+              summary.feet_mean_error_m, summary.pelvis_mean_error_m, summary.mean_error_m, summary.joint_limit_violations,
+              summary.robot.skate_mm, summary.human.skate_mm, summary.robot.penetrate_mm, summary.human.penetrate_mm);
+  if (summary.non_converged_frames > 0)
+    std::printf("retarget: WARNING: %lld frames in %d clips did not converge (listed per clip in quality/<id>.json)\n",
+                summary.non_converged_frames, summary.clips_with_non_converged_frames);
+  if (args.report) {
+    json clips_json = json::array();
+    for (const retarget::ClipQuality& q : qualities) clips_json.push_back(QualityJson(q));
+    const json report = {{"settings", settings}, {"summary", SummaryJson(summary)}, {"clips", clips_json}};
+    WriteFileAtomically((out / "report.json").string(), report.dump(2) + "\n");
+    WriteFileAtomically((out / "report.md").string(), ReportMarkdown(summary, qualities, args.input));
+    std::printf("retarget: report -> %s, %s\n", (out / "report.json").string().c_str(), (out / "report.md").string().c_str());
+  }
+}
+
+void AddRetargetCommands(CLI::App& app) {
+  auto args = std::make_shared<RetargetArgs>();
+  auto* cmd = app.add_subcommand("retarget", "human motion dataset -> G1 reference motions (GMR-style IK)");
+  cmd->add_option("dataset", args->input, "HumanML3D-layout dataset directory")->required();
+  cmd->add_option("--out", args->output, "output directory (resumed when it exists)")->required();
+  cmd->add_option("--model", args->model, "G1 MJCF with the keypoint and sole sites")->capture_default_str();
+  cmd->add_option("--ids", args->ids, "comma-separated clip ids (default: all)");
+  cmd->add_option("--clips", args->clips, "at most this many clips (0 = all)")->capture_default_str();
+  cmd->add_option("--fps", args->fps, "output frame rate")->capture_default_str();
+  cmd->add_flag("--velocity-limit", args->velocity_limit, "limit joint speeds to 3 pi rad/s");
+  cmd->add_flag("--report", args->report, "write report.json and report.md (per clip and pooled quality)");
+  cmd->add_flag("--overwrite", args->overwrite, "discard earlier results in --out");
+  cmd->callback([args] { RunRetarget(*args); });
+}
+
+}  // namespace
+
+const CommandRegistrar kRegisterRetarget("retarget", &AddRetargetCommands);
+
+}  // namespace rfb::cli

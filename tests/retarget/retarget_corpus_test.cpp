@@ -1,0 +1,136 @@
+// Retargeting the synthetic corpus to the G1: accuracy, joint limits, feet, stances, IK flags.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "tests/retarget/retarget_test_support.h"
+
+namespace rfb::retarget {
+namespace {
+
+using test::G1Options;
+
+// One retargeting of 40 corpus clips shared by the tests below.
+struct CorpusRun {
+  std::vector<ClipQuality> qualities;
+  std::vector<std::string> categories;
+  QualitySummary summary;
+};
+
+const CorpusRun& Corpus() {
+  static const CorpusRun run = [] {
+    CorpusRun r;
+    const Retargeter retargeter(G1Options());
+    for (const motion::CorpusClip& clip : test::GroundedCorpusClips(40)) {
+      const ReferenceMotion reference = retargeter.Retarget(clip.joints, clip.id);
+      r.qualities.push_back(EvaluateReference(clip.id, reference, clip.joints, 20.0, retargeter.model()));
+      r.categories.push_back(clip.category);
+    }
+    r.summary = SummarizeQuality(r.qualities);
+    return r;
+  }();
+  return run;
+}
+
+TEST(RetargetCorpus, NoJointLimitViolations) {
+  EXPECT_GT(Corpus().summary.clips, 30);
+  EXPECT_EQ(Corpus().summary.joint_limit_violations, 0);
+}
+
+TEST(RetargetCorpus, FeetAndPelvisWithinFiveCentimetres) {
+  const QualitySummary& s = Corpus().summary;
+  RecordProperty("feet_mean_error_m", std::to_string(s.feet_mean_error_m));
+  RecordProperty("pelvis_mean_error_m", std::to_string(s.pelvis_mean_error_m));
+  EXPECT_LT(s.feet_mean_error_m, 0.05);
+  EXPECT_LT(s.pelvis_mean_error_m, 0.05);
+  EXPECT_GT(s.feet_mean_error_m, 0.0);  // the targets are not the robot's own positions
+}
+
+TEST(RetargetCorpus, FeetPenetrateNoMoreThanTheHumanSource) {
+  const QualitySummary& s = Corpus().summary;
+  EXPECT_LE(s.robot.penetrate_mm, s.human.penetrate_mm + 1e-6);
+}
+
+TEST(RetargetCorpus, PlantedHumanFeetKeepTheRobotFeetPlanted) {
+  int walks = 0;
+  for (std::size_t i = 0; i < Corpus().qualities.size(); ++i) {
+    const ClipQuality& q = Corpus().qualities[i];
+    if (Corpus().categories[i] != "walk" && Corpus().categories[i] != "march_in_place") continue;
+    ++walks;
+    EXPECT_GT(q.stances, 2) << q.id;
+    EXPECT_EQ(q.stances_over_1cm, 0) << q.id;
+    EXPECT_LT(q.max_stance_drift_m, 0.01) << q.id;
+  }
+  EXPECT_GT(walks, 0);
+}
+
+TEST(RetargetCorpus, IkConvergesOnCleanMotion) {
+  // Clean synthetic motion at 50 Hz: nearly every frame converges within GMR's 10 iterations.
+  const QualitySummary& s = Corpus().summary;
+  EXPECT_LT(static_cast<double>(s.non_converged_frames), 1e-3 * static_cast<double>(s.frames));
+}
+
+TEST(RetargetCorpus, ReferenceFieldsAreConsistent) {
+  const Retargeter retargeter(G1Options());
+  const motion::CorpusClip clip = motion::GenerateCorpusClip(0, 9);
+  const ReferenceMotion ref = retargeter.Retarget(clip.joints, clip.id);
+  const int T = ref.num_frames();
+  EXPECT_EQ(T, static_cast<int>(std::floor((clip.joints.rows() - 1) * 50.0 / 20.0 + 1e-9)) + 1);
+  ASSERT_EQ(ref.joint_names.size(), 29u);
+  ASSERT_EQ(ref.body_names.size(), 30u);
+  EXPECT_EQ(ref.body_names[0], "pelvis");
+  EXPECT_EQ(ref.joint_names[0], "left_hip_pitch_joint");
+  EXPECT_EQ(ref.joint_pos.cols(), 29);
+  EXPECT_EQ(ref.body_quat_w.cols(), 4 * 30);
+  // The pelvis pose in body_pos_w / body_quat_w is the root of qpos.
+  for (int t = 0; t < T; t += 17) {
+    EXPECT_NEAR((ref.body_pos_w.row(t).head<3>() - ref.qpos.row(t).head<3>()).norm(), 0.0, 1e-12);
+    const double dot = ref.body_quat_w.row(t).head<4>().dot(ref.qpos.row(t).segment<4>(3));
+    EXPECT_NEAR(std::abs(dot), 1.0, 1e-9);
+  }
+  // Velocities are the finite differences of the positions.
+  const int t = T / 2;
+  EXPECT_NEAR(ref.joint_vel(t, 3), (ref.joint_pos(t + 1, 3) - ref.joint_pos(t - 1, 3)) * 25.0, 1e-9);
+  EXPECT_NEAR(ref.body_lin_vel_w(t, 2), (ref.body_pos_w(t + 1, 2) - ref.body_pos_w(t - 1, 2)) * 25.0, 1e-9);
+  // Ground alignment from the feet: the lowest sole point of the clip is on the floor.
+  EXPECT_NEAR(ref.sole_points(Eigen::all, Eigen::seq(2, Eigen::last, 3)).minCoeff(), 0.0, 1e-12);
+  // A walking clip has both feet in contact at some time and each foot off the floor at some time.
+  EXPECT_TRUE(ref.foot_contact.col(0).any() && ref.foot_contact.col(1).any());
+  EXPECT_FALSE(ref.foot_contact.col(0).all() || ref.foot_contact.col(1).all());
+}
+
+TEST(RetargetCorpus, VelocityLimitBoundsEveryJointSpeed) {
+  RetargetOptions options = G1Options();
+  options.velocity_limit = true;
+  const Retargeter retargeter(options);
+  double unlimited_peak = 0.0, limited_peak = 0.0;
+  for (int i : {4, 6}) {  // clips with fast arm motion
+    const motion::CorpusClip clip = motion::GenerateCorpusClip(0, i);
+    const ReferenceMotion limited = retargeter.Retarget(clip.joints, clip.id);
+    limited_peak = std::max(limited_peak, limited.joint_vel.cwiseAbs().maxCoeff());
+    const ReferenceMotion free = Retargeter(G1Options()).Retarget(clip.joints, clip.id);
+    unlimited_peak = std::max(unlimited_peak, free.joint_vel.cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(unlimited_peak, 3.0 * M_PI);  // the limit has something to do
+  EXPECT_LE(limited_peak, 3.0 * M_PI + 1e-9);
+}
+
+TEST(RetargetCorpus, NonConvergedFramesAreFlaggedNotHidden) {
+  // One iteration per stage cannot converge on a moving clip: those frames must be flagged.
+  RetargetOptions options = G1Options();
+  options.max_iterations = 1;
+  options.first_frame_iterations = 1;
+  const Retargeter retargeter(options);
+  const motion::CorpusClip clip = motion::GenerateCorpusClip(0, 10);
+  const ReferenceMotion ref = retargeter.Retarget(clip.joints, clip.id);
+  const ClipQuality q = EvaluateReference(clip.id, ref, clip.joints, 20.0, retargeter.model());
+  int flagged = 0;
+  for (const FrameDiagnostics& d : ref.frames) flagged += d.converged ? 0 : 1;
+  EXPECT_GT(flagged, 0);
+  EXPECT_EQ(static_cast<int>(q.non_converged_frames.size()), flagged);
+  EXPECT_FALSE(ref.frames[q.non_converged_frames[0]].converged);
+}
+
+}  // namespace
+}  // namespace rfb::retarget
