@@ -139,7 +139,11 @@ void PrintTerms() {
   for (const std::string& name : sim::ObservationTermNames()) {
     const sim::ObservationTermDefinition* d = sim::FindObservationTerm(name);
     std::string params;
-    for (const auto& [k, v] : d->parameters) params += (params.empty() ? "" : ", ") + k + " = " + std::to_string(v);
+    for (const auto& [k, v] : d->parameters) {
+      char value[32];
+      std::snprintf(value, sizeof(value), "%g", v);
+      params += (params.empty() ? "" : ", ") + k + " = " + value;
+    }
     std::printf("%-20s %s%s%s\n", name.c_str(), d->description.c_str(), params.empty() ? "" : "; parameters: ", params.c_str());
   }
 }
