@@ -6,6 +6,7 @@
 #include <random>
 
 #include "bench/metrics/generation_metrics.h"
+#include "bench/tables/generation_table.h"
 
 namespace {
 
@@ -93,6 +94,24 @@ void BM_MultiModality(benchmark::State& state) {
   SetCounters(state, 3000);
 }
 BENCHMARK(BM_MultiModality)->Unit(benchmark::kMicrosecond);
+
+// A whole table row as `rfb eval gen` computes it: 20 replications of R-Precision, MM-Dist,
+// Diversity and MultiModality (100 x 30) over N pairs, FID once (fixed embeddings).
+void BM_EvaluateGeneration(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  rfb::tables::GenerationEmbeddings e;
+  e.text = Sample(n, 7);
+  e.generated = Sample(n, 8);
+  e.real = Sample(n, 9);
+  const Embeddings all = Sample(3000, 10);
+  for (int t = 0; t < 100; ++t) e.multimodality.push_back(all.middleRows(30 * t, 30));
+  for (auto _ : state) {
+    auto m = rfb::tables::EvaluateGeneration(e);
+    benchmark::DoNotOptimize(m.top1.mean);
+  }
+  SetCounters(state, n);
+}
+BENCHMARK(BM_EvaluateGeneration)->Arg(4000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
