@@ -367,6 +367,45 @@ TEST(PolicyRun, DivergingStateEndsWithAStatus) {
   }
 }
 
+// A tracker's reference terms through the loop, with a plain C++ policy (no torch).
+class HoldPolicy : public sim::Policy {
+ public:
+  void Reset() override { ++resets; }
+  void Act(const VecX& observation, VecX* action) override {
+    observations.push_back(observation);
+    *action = VecX::Zero(12);
+  }
+  int resets = 0;
+  std::vector<VecX> observations;
+};
+
+TEST(PolicyRun, ReferenceTermsComeFromTheRunnersReference) {
+  const std::string dir = test::TempDir();
+  std::string text = test::G1DeployText(test::ProjectG1(), "");
+  text += "[[observation]]\nterm = \"reference_joint_pos\"\n[[observation]]\nterm = \"reference_joint_vel\"\nscale = 0.5\n";
+  const sim::DeployConfig config = sim::ParseDeployConfig(text, dir + "/ref.toml");
+  sim::RobotModel model = sim::LoadRobotModel(config.model_file);
+  EXPECT_THROW(sim::PlanDeployment(config, &model), InputError);  // no reference for `rfb policy run`
+  const sim::DeployPlan plan = sim::PlanDeployment(config, &model, /*have_reference=*/true);
+  ASSERT_EQ(plan.observation.size(), 47 + 24);
+  HoldPolicy policy;
+  sim::PolicyRunOptions options;
+  options.seconds = 0.2;
+  options.reference = [](double t, sim::ReferenceFrame* frame) {
+    frame->joint_pos = VecX::Constant(12, t);
+    frame->joint_vel = VecX::Constant(12, 1.0);
+  };
+  const sim::PolicyRollout r = sim::RunPolicyEpisode(plan, model, Engine::kBullet, policy, options);
+  ASSERT_EQ(r.control_steps(), 10);
+  EXPECT_EQ(policy.resets, 1);
+  ASSERT_EQ(policy.observations.size(), 10u);
+  for (size_t k = 0; k < 10; ++k) {
+    EXPECT_NEAR(policy.observations[k][47], 0.02 * static_cast<double>(k), 1e-12) << k;
+    EXPECT_EQ(policy.observations[k][47 + 12], 0.5) << k;
+    EXPECT_TRUE(Same(policy.observations[k], r.observation[k])) << k;
+  }
+}
+
 TEST(PolicyRun, MjlabCapsuleG1StandsInBothEngines) {
   RFB_REQUIRE_EXTERNAL(capsules, "models/unitree_g1/g1_mjlab_capsules.xml");
   const std::string dir = test::TempDir();
