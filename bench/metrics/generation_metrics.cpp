@@ -16,6 +16,11 @@ namespace {
 
 std::string Shape(const Embeddings& m) { return std::to_string(m.rows()) + " x " + std::to_string(m.cols()); }
 
+// NaN distances would compare false and be counted silently: reject them up front.
+void RequireFinite(const Embeddings& m, const std::string& what) {
+  if (!m.allFinite()) Invalid(what + ": non-finite embedding values (" + Shape(m) + ")");
+}
+
 std::uint64_t SplitMix64(std::uint64_t z) {
   z += 0x9E3779B97F4A7C15ULL;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
@@ -126,6 +131,8 @@ RPrecisionResult RPrecisionAndMMDist(const Embeddings& text, const Embeddings& m
     Invalid("R-Precision: needs at least one batch of " + std::to_string(batch) + " text-motion pairs, got " +
             std::to_string(text.rows()));
 
+  RequireFinite(text, "R-Precision: text embeddings");
+  RequireFinite(motion, "R-Precision: motion embeddings");
   const std::vector<int> order = RandomPermutation(static_cast<int>(text.rows()), rng);
   const int batches = static_cast<int>(text.rows()) / batch;
   std::vector<long long> hits(static_cast<std::size_t>(options.top_k), 0);
@@ -154,6 +161,7 @@ RPrecisionResult RPrecisionAndMMDist(const Embeddings& text, const Embeddings& m
 
 GaussianFit FitGaussian(const Embeddings& samples) {
   if (samples.rows() < 2) Invalid("FID: a Gaussian fit needs at least 2 samples, got " + std::to_string(samples.rows()));
+  RequireFinite(samples, "FID");
   GaussianFit fit;
   fit.mean = samples.colwise().mean().transpose();
   const Eigen::MatrixXd centred = samples.rowwise() - fit.mean.transpose();
@@ -195,6 +203,7 @@ double Diversity(const Embeddings& motion, std::mt19937_64& rng, const Diversity
   if (motion.rows() < 2LL * options.pairs)
     Invalid("Diversity: two disjoint sets of " + std::to_string(options.pairs) + " need at least " +
             std::to_string(2 * options.pairs) + " motion embeddings, got " + std::to_string(motion.rows()));
+  RequireFinite(motion, "Diversity");
   const auto [first, second] = DisjointIndexSets(static_cast<int>(motion.rows()), options.pairs, rng);
   return MeanPairDistance(motion, first, second);
 }
@@ -214,6 +223,7 @@ double MultiModality(const std::vector<Embeddings>& groups, std::mt19937_64& rng
     if (groups[g].rows() != options.samples_per_text || groups[g].cols() != groups[0].cols())
       Invalid("MultiModality: text " + std::to_string(g) + " has " + Shape(groups[g]) + " embeddings, expected " +
               std::to_string(options.samples_per_text) + " x " + std::to_string(groups[0].cols()));
+    RequireFinite(groups[g], "MultiModality: text " + std::to_string(g));
   }
   std::vector<int> chosen = RandomPermutation(static_cast<int>(groups.size()), rng);
   chosen.resize(static_cast<std::size_t>(options.texts));

@@ -9,8 +9,8 @@
 //     through UniformIndex / Shuffle below, whose draws are fixed by this file (no
 //     std::uniform_int_distribution or std::shuffle, whose algorithms differ between standard
 //     libraries): the same inputs and seed give the same numbers everywhere.
-//   * Sets too small for a metric's sampling plan are rejected with std::invalid_argument, whose
-//     message names the metric, the set and the sizes.
+//   * Sets too small for a metric's sampling plan, and non-finite values, are rejected with
+//     std::invalid_argument, whose message names the metric, the set and the sizes.
 //
 // Metrics
 //   R-Precision top-k, MM-Dist: shuffle the pairs, cut them into batches of 32 (the last partial

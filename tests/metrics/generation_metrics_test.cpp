@@ -7,6 +7,7 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <complex>
+#include <limits>
 #include <map>
 #include <cmath>
 #include <random>
@@ -245,6 +246,15 @@ TEST(GenerationMetricsFid, CovarianceUsesNMinusOne) {
   EXPECT_DOUBLE_EQ(fit.covariance(0, 0), 7.0);
   EXPECT_THROW(FitGaussian(x.topRows(1)), std::invalid_argument);
   EXPECT_THROW(Fid(Gaussian(10, 3, 1), Gaussian(10, 4, 2)), std::invalid_argument);
+}
+
+TEST(GenerationMetricsRandom, NonFiniteEmbeddingsAreRejected) {
+  Embeddings x = Gaussian(640, 4, 1);
+  x(17, 2) = std::numeric_limits<double>::quiet_NaN();
+  std::mt19937_64 rng(0);
+  EXPECT_NE(InvalidArgumentMessage([&] { Fid(x, x); }).find("FID: non-finite"), std::string::npos);
+  EXPECT_NE(InvalidArgumentMessage([&] { RPrecisionAndMMDist(x, x, rng); }).find("non-finite"), std::string::npos);
+  EXPECT_NE(InvalidArgumentMessage([&] { Diversity(x, rng); }).find("non-finite"), std::string::npos);
 }
 
 // --- Diversity and MultiModality -----------------------------------------------------------------
