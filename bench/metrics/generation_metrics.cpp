@@ -39,7 +39,7 @@ std::uint64_t SplitMix64(std::uint64_t z) {
 //
 // Why not unsupported/MatrixFunctions' sqrt of S1 S2 (scipy's sqrtm route): it takes a complex
 // Schur decomposition of a non-symmetric matrix, tens of times slower at 512 dimensions (4.2 s
-// against 0.09 s for the same pair of covariances here, both agreeing to 1e-9 relative), and
+// against 0.09 s for the same pair of covariances here, agreeing to 1e-13 relative), and
 // produces the small imaginary parts that the reference code then has to drop.
 double TraceSqrtProduct(const Eigen::MatrixXd& s1, const Eigen::MatrixXd& s2) {
   Eigen::MatrixXd symmetric_form;
