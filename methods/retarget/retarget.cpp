@@ -574,7 +574,15 @@ ReferenceMotion Retargeter::Retarget(const motion::JointPositions& joints, const
     const Vec3 root = root_scale * p.pelvis;
     for (int k = 0; k < K; ++k) {
       const Vec3 joint = human.row(t).segment<3>(3 * r.keypoints[k].human_joint).transpose();
-      const Vec3 target = k == 0 ? root : Vec3(root + out.height_ratio * r.keypoints[k].scale * (joint - p.pelvis));
+      Vec3 target = k == 0 ? root : Vec3(root + out.height_ratio * r.keypoints[k].scale * (joint - p.pelvis));
+      // Toe clearance near the floor is not scaled: below foot_clearance_m a toe target keeps
+      // the human toe's height (a foot 2 cm up stays 2 cm up), above it the scaled height
+      // continues from there.
+      if ((k == 5 || k == 6) && o.foot_clearance_m > 0) {
+        const double scale = root_scale;
+        const double h = joint.z(), h0 = o.foot_clearance_m;
+        target.z() = h <= h0 ? h : h0 + scale * (h - h0);
+      }
       out.keypoint_targets.row(t).segment<3>(3 * k) = target.transpose();
     }
     const Mat3 pelvis = TrunkFrame(p.hip[1], p.hip[0], p.spine1 - p.pelvis);

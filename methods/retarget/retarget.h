@@ -68,6 +68,9 @@ struct RetargetOptions {
   // 0 = measured per clip (see step 3 above); a positive value is used as given.
   double height_ratio = 0.0;
   double leg_reach_fraction = 0.96;  // scaled straight-leg human pelvis height / the G1's
+  // Toe heights below this keep the human's value (see the keypoint targets in retarget.cpp);
+  // 0 = scale them like every other height.
+  double foot_clearance_m = 0.05;
   double leg_scale = 0.9;            // GMR table: pelvis, spine, hips, knees, feet
   double arm_scale = 0.8;            // GMR table: shoulders, elbows, wrists
   double orientation_weight_stage1 = 10.0;
