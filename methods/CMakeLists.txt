@@ -3,6 +3,6 @@ rfb_library(rfb_motion DIRS motion DEPS rfb_util Eigen3::Eigen PkgConfig::LIBZIP
 rfb_library(rfb_retarget DIRS retarget DEPS rfb_sim rfb_motion rfb_metrics)
 if(RFB_WITH_TORCH)
   # The learned parts; their headers expose plain types, only their .cpp files include torch.
-  rfb_library(rfb_evaluator DIRS evaluator DEPS rfb_motion rfb_metrics ${TORCH_LIBRARIES})
+  rfb_library(rfb_evaluator DIRS evaluator DEPS rfb_motion rfb_metrics rfb_tables ${TORCH_LIBRARIES})
   rfb_library(rfb_tracker DIRS tracker DEPS rfb_engines rfb_motion ${TORCH_LIBRARIES})
 endif()

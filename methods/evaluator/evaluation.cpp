@@ -46,8 +46,6 @@ void DrawPairs(const EncodedSplit& split, std::mt19937_64& rng, std::vector<int>
   }
 }
 
-int DiversityPairs(Eigen::Index samples) { return static_cast<int>(std::min<Eigen::Index>(300, samples / 2)); }
-
 struct Substitute {
   const char* lemma;
   const char* replacement;
@@ -106,9 +104,10 @@ std::string ReplaceWords(const std::string& text, const std::map<std::string, st
 
 std::string CI(const metrics::MeanCI& m, int digits = 3) { return Format("%.*f ± %.*f", digits, m.mean, digits, m.ci95); }
 
-nlohmann::json CIJson(const metrics::MeanCI& m) { return {{"mean", m.mean}, {"ci95", m.ci95}}; }
 
 }  // namespace
+
+int DiversityPairs(Eigen::Index samples) { return static_cast<int>(std::min<Eigen::Index>(300, samples / 2)); }
 
 EncodedSplit EncodeSplit(const Evaluator& evaluator, const motion::Dataset& dataset, const std::string& split) {
   auto it = dataset.splits.find(split);
@@ -146,70 +145,43 @@ EncodedSplit EncodeSplit(const Evaluator& evaluator, const motion::Dataset& data
   return out;
 }
 
-GenerationRow GroundTruthRow(const EncodedSplit& split, const Eigen::MatrixXd& reference_motion, std::uint64_t seed, int replications) {
-  GenerationRow row;
-  row.clips = static_cast<int>(split.clip_ids.size());
-  row.diversity_pairs = DiversityPairs(row.clips);
-  const std::vector<metrics::MeanCI> values = metrics::Replicate(replications, seed, [&](std::mt19937_64& rng) {
-    std::vector<int> text_rows, motion_rows;
-    DrawPairs(split, rng, &text_rows, &motion_rows);
-    const Eigen::MatrixXd motion = Rows(split.motion, motion_rows);
-    std::vector<double> v = Concat(metrics::RPrecisionAndMMDist(Rows(split.text, text_rows), motion, rng));
-    v.push_back(metrics::Fid(motion, reference_motion));
-    v.push_back(metrics::Diversity(motion, rng, {row.diversity_pairs}));
-    return v;
-  });
-  row.top1 = values[0];
-  row.top2 = values[1];
-  row.top3 = values[2];
-  row.mm_dist = values[3];
-  row.fid = values[4];
-  row.diversity = values[5];
-  return row;
+tables::GenerationMetrics GroundTruthMetrics(const EncodedSplit& split, const Eigen::MatrixXd& reference_motion, std::uint64_t seed,
+                                             int replications) {
+  tables::GenerationMetricOptions options;
+  options.replications = replications;
+  options.seed = seed;
+  options.diversity.pairs = DiversityPairs(static_cast<Eigen::Index>(split.clip_ids.size()));
+  return tables::EvaluateGeneration(
+      [&](int replication) {
+        // The caption draw has its own stream, apart from the metrics' draws.
+        std::mt19937_64 rng(metrics::ReplicationSeed(seed ^ 0xca97105ull, replication));
+        std::vector<int> text_rows, motion_rows;
+        DrawPairs(split, rng, &text_rows, &motion_rows);
+        tables::GenerationEmbeddings e;
+        e.text = Rows(split.text, text_rows);
+        e.generated = Rows(split.motion, motion_rows);
+        e.real = reference_motion;
+        return e;
+      },
+      options);
 }
 
-GenerationRow MatchedRow(const Eigen::MatrixXd& text, const Eigen::MatrixXd& motion, const Eigen::MatrixXd& reference_motion,
-                         std::uint64_t seed, int replications) {
-  GenerationRow row;
-  row.clips = static_cast<int>(motion.rows());
-  row.diversity_pairs = DiversityPairs(motion.rows());
-  const double fid = metrics::Fid(motion, reference_motion);  // no randomness: the same every replication
-  const std::vector<metrics::MeanCI> values = metrics::Replicate(replications, seed, [&](std::mt19937_64& rng) {
-    std::vector<double> v = Concat(metrics::RPrecisionAndMMDist(text, motion, rng));
-    v.push_back(fid);
-    v.push_back(metrics::Diversity(motion, rng, {row.diversity_pairs}));
-    return v;
-  });
-  row.top1 = values[0];
-  row.top2 = values[1];
-  row.top3 = values[2];
-  row.mm_dist = values[3];
-  row.fid = values[4];
-  row.diversity = values[5];
-  return row;
+tables::GenerationMetrics MatchedMetrics(const Eigen::MatrixXd& text, const Eigen::MatrixXd& motion,
+                                         const Eigen::MatrixXd& reference_motion, std::uint64_t seed, int replications) {
+  tables::GenerationMetricOptions options;
+  options.replications = replications;
+  options.seed = seed;
+  options.diversity.pairs = DiversityPairs(motion.rows());
+  tables::GenerationEmbeddings e;
+  e.text = text;
+  e.generated = motion;
+  e.real = reference_motion;
+  return tables::EvaluateGeneration(e, options);
 }
 
-nlohmann::json RowJson(const GenerationRow& row) {
-  nlohmann::json j = {{"r_precision_top1", CIJson(row.top1)}, {"r_precision_top2", CIJson(row.top2)},
-                      {"r_precision_top3", CIJson(row.top3)}, {"mm_dist", CIJson(row.mm_dist)},
-                      {"fid", CIJson(row.fid)},               {"diversity", CIJson(row.diversity)},
-                      {"clips", row.clips},                   {"diversity_pairs", row.diversity_pairs}};
-  if (row.physics) {
-    j["penetrate_mm"] = row.physics->penetrate_mm;
-    j["float_mm"] = row.physics->float_mm;
-    j["skate_mm_per_frame"] = row.physics->skate_mm;
-  }
-  return j;
-}
-
-std::string RowText(const GenerationRow& row) {
-  std::string text = "Top1 " + CI(row.top1) + " | Top2 " + CI(row.top2) + " | Top3 " + CI(row.top3) + " | MM-Dist " + CI(row.mm_dist) +
-                     " | FID " + CI(row.fid, 4) + " | Div " + CI(row.diversity);
-  if (row.physics) {
-    text += Format(" | Penetrate %.3f mm | Float %.3f mm | Skate %.3f mm/frame", row.physics->penetrate_mm, row.physics->float_mm,
-                        row.physics->skate_mm);
-  }
-  return text;
+std::string RowText(const tables::GenerationMetrics& row) {
+  return "Top1 " + CI(row.top1) + " | Top2 " + CI(row.top2) + " | Top3 " + CI(row.top3) + " | FID " + CI(row.fid, 4) + " | MM-Dist " +
+         CI(row.mm_dist) + " | Div " + CI(row.diversity) + Format(" (%d samples, %d replications)", row.samples, row.replications);
 }
 
 std::optional<motion::Caption> HeldOutParaphrase(const motion::Caption& caption) {
@@ -251,8 +223,8 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
   std::ostringstream report;
   const EncodedSplit split = EncodeSplit(evaluator, dataset, split_name);
   const EncodedSplit train = EncodeSplit(evaluator, dataset, "train");
-  checks.ground_truth = GroundTruthRow(split, train.motion, seed, replications);
-  report << "Ground-Truth (" << split_name << ", " << checks.ground_truth.clips << " clips): " << RowText(checks.ground_truth) << "\n";
+  checks.ground_truth = GroundTruthMetrics(split, train.motion, seed, replications);
+  report << "Ground-Truth (" << split_name << ", FID against train): " << RowText(checks.ground_truth) << "\n";
 
   // Shuffled: every caption against another clip's motion.
   const std::vector<metrics::MeanCI> shuffled = metrics::Replicate(replications, seed + 1, [&](std::mt19937_64& rng) {
@@ -267,18 +239,41 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
   checks.shuffled_top3 = shuffled[2];
   report << "Shuffled captions: Top1 " << CI(shuffled[0]) << " (chance 1/32 = 0.031), Top3 " << CI(shuffled[2]) << " (chance 3/32 = 0.094)\n";
 
-  // Noise: FID of the split's motions with noise against the clean train motions.
-  checks.noise_levels = {0.0, 0.05, 0.1, 0.2, 0.5, 1.0};
+  // The finite-sample floor of FID(test vs train): FID between a random subset of the train
+  // motions of the test split's size and the rest of the train motions (same distribution),
+  // over 10 random subsets (mean and largest).
+  {
+    std::vector<double> floors;
+    for (int r = 0; r < 10; ++r) {
+      std::mt19937_64 rng(metrics::ReplicationSeed(seed ^ 0xf100full, r));
+      const std::vector<int> order = metrics::RandomPermutation(static_cast<int>(train.motion.rows()), rng);
+      const size_t n = std::min(split.clip_ids.size(), order.size() / 2);
+      const std::vector<int> a(order.begin(), order.begin() + static_cast<long>(n)), b(order.begin() + static_cast<long>(n), order.end());
+      floors.push_back(metrics::Fid(Rows(train.motion, a), Rows(train.motion, b)));
+    }
+    checks.fid_floor = metrics::MeanWithCI(floors).mean;
+    checks.fid_floor_max = *std::max_element(floors.begin(), floors.end());
+    report << Format("FID floor (%zu train motions vs the other %lld, same distribution; 10 random subsets): mean %.4f, largest %.4f\n",
+                     std::min(split.clip_ids.size(), static_cast<size_t>(train.motion.rows() / 2)),
+                     static_cast<long long>(train.motion.rows()) - static_cast<long long>(std::min(split.clip_ids.size(), static_cast<size_t>(train.motion.rows() / 2))),
+                     checks.fid_floor, checks.fid_floor_max);
+  }
+
+  // Noise: FID of the split's motions with noise against the same motions clean.
+  checks.noise_levels = {0.0, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0};
   std::vector<motion::Features> clean;
   for (const std::string& id : split.clip_ids) clean.push_back(dataset.Find(id)->features);
-  report << "FID under feature noise (sigma x feature std):";
+  std::vector<const motion::Features*> clean_pointers;
+  for (const auto& f : clean) clean_pointers.push_back(&f);
+  const Eigen::MatrixXd clean_embeddings = evaluator.EncodeMotions(clean_pointers);
+  report << "FID(noisy, clean) under feature noise (sigma x feature std):";
   for (size_t level = 0; level < checks.noise_levels.size(); ++level) {
     std::vector<motion::Features> noisy;
     for (size_t i = 0; i < clean.size(); ++i) noisy.push_back(AddFeatureNoise(clean[i], evaluator.std(), checks.noise_levels[level], seed * 7919 + i));
     std::vector<const motion::Features*> pointers;
     for (const auto& f : noisy) pointers.push_back(&f);
-    checks.noise_fid.push_back(metrics::Fid(evaluator.EncodeMotions(pointers), train.motion));
-    report << Format(" %.2f: %.4f", checks.noise_levels[level], checks.noise_fid.back()) << (level + 1 < checks.noise_levels.size() ? "," : "\n");
+    checks.noise_fid.push_back(metrics::Fid(evaluator.EncodeMotions(pointers), clean_embeddings));
+    report << Format(" %.2f: %.3g", checks.noise_levels[level], checks.noise_fid.back()) << (level + 1 < checks.noise_levels.size() ? "," : "\n");
   }
 
   // Held-out paraphrases: the clips with a paraphrasable whole-clip caption, original vs paraphrased.
@@ -339,8 +334,14 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
   const bool top3_ok = checks.ground_truth.top3.mean >= 0.85;
   // Chance top-3 is 3/32; allow the replication noise of a few hundred clips.
   const bool shuffled_ok = std::abs(checks.shuffled_top3.mean - 3.0 / 32.0) < 0.05 && std::abs(checks.shuffled_top1.mean - 1.0 / 32.0) < 0.03;
+  // Rising: never lower than at the level before, and strictly higher once the FID is above
+  // round-off (FID is clamped at 0, and noise of a few percent of a feature's std moves the
+  // embeddings by less than float precision shows).
   bool rising = true;
-  for (size_t i = 1; i < checks.noise_fid.size(); ++i) rising = rising && checks.noise_fid[i] > checks.noise_fid[i - 1];
+  for (size_t i = 1; i < checks.noise_fid.size(); ++i) {
+    rising = rising && checks.noise_fid[i] >= checks.noise_fid[i - 1] && (checks.noise_fid[i - 1] < 1e-6 || checks.noise_fid[i] > checks.noise_fid[i - 1]);
+  }
+  rising = rising && checks.noise_fid.back() > 1e-3;
   checks.passed = top3_ok && shuffled_ok && rising && paraphrase_ok;
   report << "checks: top-3 >= 0.85 " << (top3_ok ? "PASS" : "FAIL") << ", shuffled at chance " << (shuffled_ok ? "PASS" : "FAIL")
          << ", noise FID rising " << (rising ? "PASS" : "FAIL") << ", paraphrase drop < 0.1 " << (paraphrase_ok ? "PASS" : "FAIL") << "\n";

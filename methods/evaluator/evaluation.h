@@ -6,18 +6,19 @@
 // clip (the whole clip for 0#0 captions, so the pairs of such a clip share one motion row).
 // One replication (of 20) draws one caption per clip at random, as T2M's evaluation loader does,
 // then computes R-Precision/MM-Dist (batches of 32), FID against the reference motions and
-// Diversity (300 pairs, fewer when the split has under 600 clips: min(300, clips / 2)).
+// Diversity (300 pairs, fewer when the split has under 600 clips: min(300, clips / 2)), through
+// bench/tables' EvaluateGeneration.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "bench/metrics/generation_metrics.h"
 #include "bench/metrics/physics_artifacts.h"
+#include "bench/tables/generation_table.h"
 #include "methods/evaluator/evaluator.h"
 #include "methods/motion/dataset.h"
 
@@ -37,25 +38,22 @@ struct EncodedSplit {
 // crop is shorter than 8 frames are left out (a clip left with none is skipped).
 EncodedSplit EncodeSplit(const Evaluator& evaluator, const motion::Dataset& dataset, const std::string& split);
 
-// Mean ± 95% CI of each column of a Table-1 row (generation part).
-struct GenerationRow {
-  metrics::MeanCI top1, top2, top3, mm_dist, fid, diversity;
-  int clips = 0;
-  int diversity_pairs = 0;
-  std::optional<metrics::PhysicsArtifacts> physics;  // pooled over the clips' frames, when computed
-};
+// The generation part of a Table-1 row is bench/tables' GenerationMetrics (its
+// EvaluateGeneration does the replications); these two feed it.
+//
+// Ground-Truth: per replication one caption per clip (DrawPairs), the split's real motions as
+// the "generated" ones, FID against `reference_motion` (the train split's motions).
+tables::GenerationMetrics GroundTruthMetrics(const EncodedSplit& split, const Eigen::MatrixXd& reference_motion, std::uint64_t seed,
+                                             int replications = metrics::kDefaultReplications);
+// One text and one motion per sample, matched by row (generated motions and their captions),
+// FID against `reference_motion` (the test split's real motions).
+tables::GenerationMetrics MatchedMetrics(const Eigen::MatrixXd& text, const Eigen::MatrixXd& motion,
+                                         const Eigen::MatrixXd& reference_motion, std::uint64_t seed,
+                                         int replications = metrics::kDefaultReplications);
+// Diversity pairs for a set of `samples`: 300, or samples / 2 for a set under 600.
+int DiversityPairs(Eigen::Index samples);
 
-// `reference_motion`: the real motion embeddings FID compares with (the train split's for the
-// Ground-Truth row, the test split's for generated motions).
-GenerationRow GroundTruthRow(const EncodedSplit& split, const Eigen::MatrixXd& reference_motion, std::uint64_t seed,
-                             int replications = metrics::kDefaultReplications);
-
-// One text and one motion per sample, matched by row (generated motions and their captions).
-GenerationRow MatchedRow(const Eigen::MatrixXd& text, const Eigen::MatrixXd& motion, const Eigen::MatrixXd& reference_motion,
-                         std::uint64_t seed, int replications = metrics::kDefaultReplications);
-
-nlohmann::json RowJson(const GenerationRow& row);
-std::string RowText(const GenerationRow& row);  // "Top1 0.812 ± 0.004 | ..."
+std::string RowText(const tables::GenerationMetrics& row);  // "Top1 0.812 ± 0.004 | ..." (stdout)
 
 // --- Held-out paraphrases ----------------------------------------------------------------------
 
@@ -69,10 +67,12 @@ std::vector<std::string> ParaphraseSubstitutes();
 // --- The evaluator's sanity checks (rfb evaluator check, tests/evaluator) ----------------------
 
 struct EvaluatorChecks {
-  GenerationRow ground_truth;
+  tables::GenerationMetrics ground_truth;
   metrics::MeanCI shuffled_top1, shuffled_top3;  // motions permuted against their captions
+  double fid_floor = 0.0;      // mean FID(train subset of the split's size, rest of train), 10 subsets
+  double fid_floor_max = 0.0;  // the largest of the 10
   std::vector<double> noise_levels;              // feature noise, in units of the feature std
-  std::vector<double> noise_fid;                 // FID(noisy test motions, clean train motions)
+  std::vector<double> noise_fid;                 // FID(noisy split motions, the same clean)
   int paraphrased_clips = 0;
   double substitute_caption_fraction = 0.0;      // train captions that contain any substitute
   metrics::MeanCI original_top3, paraphrased_top3;  // on the clips that have a paraphrase

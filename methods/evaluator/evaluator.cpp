@@ -281,6 +281,9 @@ Evaluator::~Evaluator() = default;
 Evaluator::Evaluator(Evaluator&&) noexcept = default;
 Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
 
+void Evaluator::SetThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
+int Evaluator::Threads() { return torch::get_num_threads(); }
+
 const Eigen::VectorXd& Evaluator::mean() const { return impl_->mean; }
 const Eigen::VectorXd& Evaluator::std() const { return impl_->std; }
 const WordVectors& Evaluator::word_vectors() const { return *impl_->vectors; }
@@ -559,8 +562,11 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
     save(state_path, true, epoch + 1, 0);
     save(out, false, epoch + 1, 0);  // the latest finished epoch is always usable
   }
-  // The state stays: the same command with a larger --epochs trains on from it.
-  summary.epochs_done = options.epochs;
+  // The state stays: the same command with a larger --epochs trains on from it. `out` is
+  // (re)written here too, so that a state resumed with nothing left to train still yields it.
+  net->eval();
+  save(out, false, options.epochs, 0);
+  summary.epochs_done = std::max(first_epoch, options.epochs);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   return summary;
 }

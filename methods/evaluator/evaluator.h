@@ -112,6 +112,11 @@ class Evaluator {
   Eigen::MatrixXd EncodeMotionInputs(const std::vector<MatrixRXf>& motions, int batch_size = 64) const;
   Eigen::MatrixXd EncodeTextInputs(const std::vector<TextInput>& texts, int batch_size = 64) const;
 
+  // torch's intra-op threads for encoding and training in this process. Embeddings are
+  // bit-identical run to run for a fixed count; the CLI uses 1 when scoring.
+  static void SetThreads(int threads);
+  static int Threads();
+
   const Eigen::VectorXd& mean() const;
   const Eigen::VectorXd& std() const;
   const WordVectors& word_vectors() const;

@@ -5,17 +5,19 @@
 //   progress on stderr; Ctrl-C (SIGINT/SIGTERM) saves CKPT.state and the same command resumes.
 // rfb evaluator score --evaluator CKPT|FILE.pt --dataset DIR [--split test] [--out DIR]
 //     [--replications 20] [--seed S] [--word-vectors FILE] [--json]
-//   embeddings of the split (written to --out as .npy with ids) and the Ground-Truth row.
+//   embeddings of the split (written to --out as .npy, pairs.txt) and the Ground-Truth row
+//   (stdout; --out also gets ground_truth.json/.md in bench/tables' generation-table format).
 // rfb evaluator check --evaluator CKPT --dataset DIR [--split test]
 //   the evaluator's sanity figures: Ground-Truth row, shuffled captions (chance), FID under
 //   growing feature noise, held-out paraphrases; exit 1 when one misses its bound.
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "bench/cli/commands.h"
+#include "bench/tables/generation_table.h"
 #include "methods/evaluator/evaluation.h"
 #include "methods/evaluator/evaluator.h"
 #include "methods/motion/npy.h"
@@ -72,6 +74,7 @@ void RunTrain(TrainArgs& args) {
 struct ScoreArgs {
   std::string evaluator, dataset, split = "test", out, word_vectors;
   int replications = metrics::kDefaultReplications;
+  int threads = 1;
   std::uint64_t seed = 0;
   bool json = false;
 };
@@ -81,6 +84,7 @@ void WriteEmbeddings(const std::string& path, const Eigen::MatrixXd& m) {
 }
 
 void RunScore(const ScoreArgs& args) {
+  evaluator::Evaluator::SetThreads(args.threads);
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
   motion::LoadOptions load;
   load.joints = false;
@@ -89,7 +93,10 @@ void RunScore(const ScoreArgs& args) {
   std::fprintf(stderr, "evaluator: %s\n", model.Describe().c_str());
   const evaluator::EncodedSplit test = evaluator::EncodeSplit(model, dataset, args.split);
   const evaluator::EncodedSplit train = evaluator::EncodeSplit(model, dataset, "train");
-  const evaluator::GenerationRow row = evaluator::GroundTruthRow(test, train.motion, args.seed, args.replications);
+  const tables::GenerationMetrics row = evaluator::GroundTruthMetrics(test, train.motion, args.seed, args.replications);
+  tables::GenerationTable table;
+  table.title = "Ground-Truth of " + args.dataset + " (" + args.split + " split vs train; evaluator " + model.Describe() + ")";
+  table.rows.push_back({"Ground-Truth", row, std::nullopt});
   if (!args.out.empty()) {
     std::filesystem::create_directories(args.out);
     WriteEmbeddings(args.out + "/text_embeddings.npy", test.text);
@@ -100,24 +107,26 @@ void RunScore(const ScoreArgs& args) {
                " " + std::to_string(test.pair_caption[i]) + "\n";
     }
     WriteFileAtomically(args.out + "/pairs.txt", pairs);
-    WriteFileAtomically(args.out + "/ground_truth.json", evaluator::RowJson(row).dump(2) + "\n");
+    WriteFileAtomically(args.out + "/ground_truth.json", tables::GenerationTableJsonText(table));
+    WriteFileAtomically(args.out + "/ground_truth.md", tables::GenerationTableMarkdown(table));
   }
   if (args.json) {
-    std::printf("%s\n", evaluator::RowJson(row).dump(2).c_str());
+    std::printf("%s", tables::GenerationTableJsonText(table).c_str());
     return;
   }
-  std::printf("Ground-Truth (%s split, %d clips, %d replications; FID against the train split's %lld motions):\n%s\n",
-              args.split.c_str(), row.clips, args.replications, static_cast<long long>(train.motion.rows()),
-              evaluator::RowText(row).c_str());
+  std::printf("Ground-Truth (%s split, %zu clips; FID against the train split's %lld motions):\n%s\n", args.split.c_str(),
+              test.clip_ids.size(), static_cast<long long>(train.motion.rows()), evaluator::RowText(row).c_str());
 }
 
 struct CheckArgs {
   std::string evaluator, dataset, split = "test", word_vectors;
   int replications = metrics::kDefaultReplications;
+  int threads = 1;
   std::uint64_t seed = 0;
 };
 
 void RunCheck(const CheckArgs& args) {
+  evaluator::Evaluator::SetThreads(args.threads);
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
   motion::LoadOptions load;
   load.joints = false;
@@ -163,6 +172,7 @@ void AddEvaluatorCommands(CLI::App& app) {
   score->add_option("--replications", score_args->replications, "replications for the 95% CI")->capture_default_str();
   score->add_option("--seed", score_args->seed, "seed of the replications")->capture_default_str();
   score->add_option("--word-vectors", score_args->word_vectors, "word vectors (default: the project's)");
+  score->add_option("--threads", score_args->threads, "torch threads (embeddings are identical for a fixed count)")->capture_default_str();
   score->add_flag("--json", score_args->json, "print the row as JSON");
   score->callback([score_args] { RunScore(*score_args); });
 
@@ -174,6 +184,7 @@ void AddEvaluatorCommands(CLI::App& app) {
   check->add_option("--replications", check_args->replications, "replications for the 95% CI")->capture_default_str();
   check->add_option("--seed", check_args->seed, "seed of the replications")->capture_default_str();
   check->add_option("--word-vectors", check_args->word_vectors, "word vectors (default: the project's)");
+  check->add_option("--threads", check_args->threads, "torch threads")->capture_default_str();
   check->callback([check_args] { RunCheck(*check_args); });
 }
 

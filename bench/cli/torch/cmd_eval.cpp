@@ -1,0 +1,127 @@
+// rfb eval gen --dataset DIR --motions DIR [--evaluator CKPT|FILE.pt] [--name NAME] --out DIR
+//     [--replications 20] [--seed S] [--word-vectors FILE] [--split test]
+//   the generation metrics of a set of generated motions against DIR's test split, with the
+//   physics artifact metrics beside them: the paper's Table 1 columns (R-Precision top-1/2/3,
+//   FID, Diversity | Penetrate, Float, Skate), plus MM-Dist, as a Ground-Truth row and the
+//   method's row, written to OUT/table1.json and OUT/table1.md.
+//
+// --motions: HumanML3D layout, new_joint_vecs/<id>.npy (263-d features) for ids of the test
+// split; new_joints/<id>.npy is used for the physics metrics when present (else the joints are
+// recovered from the features); texts/<id>.txt, when present, names the caption the motion was
+// generated from (its first line), else the dataset's first caption of that id is used.
+// --evaluator defaults to the committed data/evaluator/evaluator_quick.ckpt.
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <string>
+
+#include "bench/cli/commands.h"
+#include "bench/metrics/physics_artifacts.h"
+#include "bench/tables/generation_table.h"
+#include "methods/evaluator/evaluation.h"
+#include "methods/evaluator/evaluator.h"
+#include "methods/motion/features.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+
+namespace rfb::cli {
+namespace {
+
+struct EvalGenArgs {
+  std::string dataset, motions, evaluator, name, out, word_vectors, split = "test";
+  int replications = metrics::kDefaultReplications;
+  int threads = 1;
+  std::uint64_t seed = 0;
+};
+
+metrics::PhysicsArtifacts PooledArtifacts(const std::vector<const motion::MotionClip*>& clips) {
+  std::vector<metrics::ClipArtifacts> per_clip;
+  for (const motion::MotionClip* clip : clips) {
+    const motion::JointPositions joints = clip->joints.rows() > 0 ? clip->joints : motion::JointsFromFeatures(clip->features, clip->id);
+    per_clip.push_back({metrics::ComputePhysicsArtifacts(joints), static_cast<int>(joints.rows())});
+  }
+  return metrics::PoolArtifacts(per_clip);
+}
+
+void RunEvalGen(const EvalGenArgs& args) {
+  evaluator::Evaluator::SetThreads(args.threads);
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  const std::string evaluator_path = args.evaluator.empty() ? evaluator::FindProjectFile(evaluator::kDefaultEvaluator) : args.evaluator;
+  motion::LoadOptions load;
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  const evaluator::Evaluator model = evaluator::Evaluator::Load(evaluator_path, vectors, dataset.mean, dataset.std);
+  std::fprintf(stderr, "eval gen: evaluator %s\n", model.Describe().c_str());
+
+  auto split = dataset.splits.find(args.split);
+  if (split == dataset.splits.end()) ThrowInputError(args.dataset + "/" + args.split + ".txt", 0, "no such split");
+  const std::set<std::string> split_ids(split->second.begin(), split->second.end());
+  const motion::Dataset generated = motion::LoadHumanML3D(args.motions, load);
+  if (generated.clips.empty()) ThrowInputError(args.motions, 0, "expected generated motions in new_joint_vecs/");
+
+  // Captions and motions of the generated set, matched by row.
+  std::vector<const std::vector<motion::CaptionToken>*> captions;
+  std::vector<const motion::Features*> features;
+  std::vector<const motion::MotionClip*> clips;
+  for (const motion::MotionClip& clip : generated.clips) {
+    if (!split_ids.count(clip.id)) {
+      ThrowInputError(args.motions + "/new_joint_vecs/" + clip.id + ".npy", 0, "id is not in the dataset's " + args.split + " split");
+    }
+    const motion::MotionClip* real = dataset.Find(clip.id);
+    const std::vector<motion::Caption>& source = clip.captions.empty() ? real->captions : clip.captions;
+    if (source.empty()) ThrowInputError(args.motions + "/texts/" + clip.id + ".txt", 0, "no caption for this motion");
+    captions.push_back(&source.front().tokens);
+    features.push_back(&clip.features);
+    clips.push_back(&clip);
+  }
+  std::fprintf(stderr, "eval gen: encoding %zu generated motions\n", clips.size());
+  const Eigen::MatrixXd text = model.EncodeTexts(captions);
+  const Eigen::MatrixXd motion = model.EncodeMotions(features);
+  std::fprintf(stderr, "eval gen: encoding the %s and train splits\n", args.split.c_str());
+  const evaluator::EncodedSplit real = evaluator::EncodeSplit(model, dataset, args.split);
+  const evaluator::EncodedSplit train = evaluator::EncodeSplit(model, dataset, "train");
+
+  std::vector<const motion::MotionClip*> real_clips;
+  for (const std::string& id : real.clip_ids) real_clips.push_back(dataset.Find(id));
+  tables::GenerationTableRow ground_truth{"Ground-Truth", evaluator::GroundTruthMetrics(real, train.motion, args.seed, args.replications),
+                                          PooledArtifacts(real_clips)};
+  const std::string name = args.name.empty() ? std::filesystem::path(args.motions).filename().string() : args.name;
+  tables::GenerationTableRow method{name, evaluator::MatchedMetrics(text, motion, real.motion, args.seed, args.replications),
+                                    PooledArtifacts(clips)};
+
+  tables::GenerationTable table;
+  table.title = "Generation metrics: " + std::to_string(clips.size()) + " motions vs the " + args.split + " split of " + args.dataset +
+                " (evaluator " + model.Describe() + "; Ground-Truth FID against the train split)";
+  table.rows = {ground_truth, method};
+  std::filesystem::create_directories(args.out);
+  WriteFileAtomically(args.out + "/table1.json", tables::GenerationTableJsonText(table));
+  WriteFileAtomically(args.out + "/table1.md", tables::GenerationTableMarkdown(table));
+  for (const tables::GenerationTableRow& row : table.rows) {
+    std::printf("%s: %s | Penetrate %.3f mm | Float %.3f mm | Skate %.3f mm/frame\n", row.method.c_str(), evaluator::RowText(row.metrics).c_str(),
+                row.physics->penetrate_mm, row.physics->float_mm, row.physics->skate_mm);
+  }
+  std::printf("written %s/table1.json and %s/table1.md\n", args.out.c_str(), args.out.c_str());
+}
+
+void AddEvalCommands(CLI::App& app) {
+  auto* group = app.add_subcommand("eval", "evaluation tables");
+  group->require_subcommand(1);
+  auto args = std::make_shared<EvalGenArgs>();
+  auto* gen = group->add_subcommand("gen", "generation metrics and physics artifacts of generated motions (Table 1)");
+  gen->add_option("--dataset", args->dataset, "the real dataset (HumanML3D layout) with the test split")->required();
+  gen->add_option("--motions", args->motions, "generated motions in HumanML3D layout, ids of the test split")->required();
+  gen->add_option("--evaluator", args->evaluator, std::string("checkpoint or TorchScript module (default ") + evaluator::kDefaultEvaluator + ")");
+  gen->add_option("--name", args->name, "the method's row name (default: the motions directory's name)");
+  gen->add_option("--out", args->out, "output directory for table1.json and table1.md")->required();
+  gen->add_option("--split", args->split, "the split the motions were generated for")->capture_default_str();
+  gen->add_option("--replications", args->replications, "replications for the 95% CI")->capture_default_str();
+  gen->add_option("--seed", args->seed, "seed of the replications")->capture_default_str();
+  gen->add_option("--word-vectors", args->word_vectors, "word vectors (default: the project's)");
+  gen->add_option("--threads", args->threads, "torch threads (embeddings are identical for a fixed count)")->capture_default_str();
+  gen->callback([args] { RunEvalGen(*args); });
+}
+
+}  // namespace
+
+const CommandRegistrar kRegisterEval("eval", &AddEvalCommands);
+
+}  // namespace rfb::cli
