@@ -89,6 +89,8 @@ RowMatrix ResampleLinear(const RowMatrix& frames, double from_fps, double to_fps
 namespace {
 
 constexpr int kRootDofs = 6;
+// Height of the G1's ankle-roll axis above its sole plane (the sole sites sit 0.035 m below it).
+constexpr double kRobotAnkleHeightM = 0.035;
 constexpr int kRootQpos = 7;
 
 // The orientation tasks: a G1 site whose frame follows a frame derived from bone directions.
@@ -668,11 +670,15 @@ ReferenceMotion Retargeter::Retarget(const motion::JointPositions& joints, const
   }
 
   // Ground alignment from the robot's feet: the lowest sole point of the clip goes on z = 0.
+  // The sole points are the heel, toe and sole sites, and the points 0.035 m straight below the
+  // ankle-roll sites (the quality metric's ankle points; lower than the sites when a foot rolls).
   sim::Kinematics& kin = solver.kin;
   double lowest = std::numeric_limits<double>::infinity();
+  const int ankle_sites[2] = {r.Site("left_ankle_roll"), r.Site("right_ankle_roll")};
   for (int t = 0; t < T; ++t) {
     kin.ComputeForward(out.qpos.row(t).transpose());
     for (int s : r.sole_sites) lowest = std::min(lowest, kin.site_position(s).z());
+    for (int s : ankle_sites) lowest = std::min(lowest, kin.site_position(s).z() - kRobotAnkleHeightM);
   }
   out.ground_shift_m = -lowest;
   out.qpos.col(2).array() += out.ground_shift_m;
@@ -685,7 +691,6 @@ ReferenceMotion Retargeter::Retarget(const motion::JointPositions& joints, const
   out.keypoint_positions.resize(T, 3 * K);
   out.sole_points.resize(T, 3 * static_cast<int>(r.sole_sites.size()));
   out.ankle_points.resize(T, 6);
-  const int ankle_sites[2] = {r.Site("left_ankle_roll"), r.Site("right_ankle_roll")};
   std::vector<std::vector<Mat3>> body_rot(T, std::vector<Mat3>(B));
   for (int t = 0; t < T; ++t) {
     kin.ComputeForward(out.qpos.row(t).transpose());

@@ -93,8 +93,12 @@ TEST(RetargetCorpus, ReferenceFieldsAreConsistent) {
   const int t = T / 2;
   EXPECT_NEAR(ref.joint_vel(t, 3), (ref.joint_pos(t + 1, 3) - ref.joint_pos(t - 1, 3)) * 25.0, 1e-9);
   EXPECT_NEAR(ref.body_lin_vel_w(t, 2), (ref.body_pos_w(t + 1, 2) - ref.body_pos_w(t - 1, 2)) * 25.0, 1e-9);
-  // Ground alignment from the feet: the lowest sole point of the clip is on the floor.
-  EXPECT_NEAR(ref.sole_points(Eigen::all, Eigen::seq(2, Eigen::last, 3)).minCoeff(), 0.0, 1e-12);
+  // Ground alignment from the feet: the lowest sole point of the clip (sole sites, or the points
+  // 0.035 m below the ankle-roll sites) is on the floor.
+  const double lowest_site = ref.sole_points(Eigen::all, Eigen::seq(2, Eigen::last, 3)).minCoeff();
+  const double lowest_ankle = ref.ankle_points(Eigen::all, Eigen::seq(2, Eigen::last, 3)).minCoeff() - 0.035;
+  EXPECT_NEAR(std::min(lowest_site, lowest_ankle), 0.0, 1e-12);
+  EXPECT_GE(lowest_site, -1e-12);
   // A walking clip has both feet in contact at some time and each foot off the floor at some time.
   EXPECT_TRUE(ref.foot_contact.col(0).any() && ref.foot_contact.col(1).any());
   EXPECT_FALSE(ref.foot_contact.col(0).all() || ref.foot_contact.col(1).all());
