@@ -72,6 +72,7 @@ json QualityJson(const retarget::ClipQuality& q) {
           {"human_feet", ArtifactsJson(q.human)},
           {"stances", q.stances},
           {"stances_over_1cm", q.stances_over_1cm},
+          {"human_stances_over_1cm", q.human_stances_over_1cm},
           {"max_stance_drift_m", q.max_stance_drift_m},
           {"peak_joint_speed_rad_s", q.peak_joint_speed_rad_s},
           {"peak_joint", q.peak_joint},
@@ -102,6 +103,7 @@ retarget::ClipQuality QualityFromJson(const json& j) {
   q.human = ArtifactsFromJson(j.at("human_feet"));
   q.stances = j.at("stances").get<int>();
   q.stances_over_1cm = j.at("stances_over_1cm").get<int>();
+  q.human_stances_over_1cm = j.at("human_stances_over_1cm").get<int>();
   q.max_stance_drift_m = j.at("max_stance_drift_m").get<double>();
   q.peak_joint_speed_rad_s = j.at("peak_joint_speed_rad_s").get<double>();
   q.peak_joint = j.at("peak_joint").get<std::string>();
@@ -126,6 +128,7 @@ json SummaryJson(const retarget::QualitySummary& s) {
           {"human_feet", ArtifactsJson(s.human)},
           {"stances", s.stances},
           {"stances_over_1cm", s.stances_over_1cm},
+          {"human_stances_over_1cm", s.human_stances_over_1cm},
           {"max_stance_drift_m", s.max_stance_drift_m},
           {"peak_joint_speed_rad_s", s.peak_joint_speed_rad_s},
           {"non_converged_frames", s.non_converged_frames},
@@ -147,12 +150,12 @@ std::string ReportMarkdown(const retarget::QualitySummary& s, const std::vector<
                 "| mean keypoint error, feet | %.4f m |\n| mean keypoint error, pelvis | %.4f m |\n"
                 "| mean keypoint error, all | %.4f m |\n| joint-limit violations | %lld |\n"
                 "| Penetrate robot / human | %.3f / %.3f mm |\n| Float robot / human | %.3f / %.3f mm |\n"
-                "| Skate robot / human | %.4f / %.4f mm/frame |\n| stances (> 1 cm robot foot drift) | %d (%d) |\n"
+                "| Skate robot / human | %.4f / %.4f mm/frame |\n| stances (> 1 cm drift: robot foot, human toe) | %d (%d, %d) |\n"
                 "| largest stance drift | %.4f m |\n| peak joint speed | %.2f rad/s |\n"
                 "| IK frames not converged | %lld (in %d clips) |\n| frames held by the speed limit | %lld |\n\n",
                 s.feet_mean_error_m, s.pelvis_mean_error_m, s.mean_error_m, s.joint_limit_violations, s.robot.penetrate_mm,
                 s.human.penetrate_mm, s.robot.float_mm, s.human.float_mm, s.robot.skate_mm, s.human.skate_mm, s.stances,
-                s.stances_over_1cm, s.max_stance_drift_m, s.peak_joint_speed_rad_s, s.non_converged_frames,
+                s.stances_over_1cm, s.human_stances_over_1cm, s.max_stance_drift_m, s.peak_joint_speed_rad_s, s.non_converged_frames,
                 s.clips_with_non_converged_frames, s.speed_limited_frames);
   md << line;
   md << "Per keypoint (mean, m):";

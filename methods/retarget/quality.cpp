@@ -110,8 +110,10 @@ ClipQuality EvaluateReference(const std::string& id, const ReferenceMotion& ref,
         ++q.stances;
         const int first = static_cast<int>(std::ceil(begin * ref.fps / source_fps - 1e-9));
         const int last = std::min(T - 1, static_cast<int>(std::floor(end * ref.fps / source_fps + 1e-9)));
+        // The robot's toe site, the point that corresponds to the planted human toe (a heel may
+        // lift or pivot about a planted toe).
         double drift = 0.0;
-        for (int p = 0; p < 2; ++p) {
+        for (int p = 1; p < 2; ++p) {
           const int c = 3 * kRobotFootPoints[s][p];
           for (int t = first; t <= last; ++t) {
             const double dx = ref.sole_points(t, c) - ref.sole_points(first, c);
@@ -121,6 +123,14 @@ ClipQuality EvaluateReference(const std::string& id, const ReferenceMotion& ref,
         }
         q.max_stance_drift_m = std::max(q.max_stance_drift_m, drift);
         if (drift > 0.01) ++q.stances_over_1cm;
+        // The human toe's own drift over the same stance, for comparison.
+        double human_drift = 0.0;
+        const Eigen::Vector3d start = motion::JointAt(human, begin, toes[s]);
+        for (int t = begin; t <= std::min(end, S - 1); ++t) {
+          const Eigen::Vector3d p = motion::JointAt(human, t, toes[s]);
+          human_drift = std::max(human_drift, std::hypot(p.x() - start.x(), p.z() - start.z()));
+        }
+        if (human_drift > 0.01) ++q.human_stances_over_1cm;
       }
       begin = end + 1;
     }
@@ -158,6 +168,7 @@ QualitySummary SummarizeQuality(const std::vector<ClipQuality>& clips) {
     human.push_back({c.human, c.source_frames});
     s.stances += c.stances;
     s.stances_over_1cm += c.stances_over_1cm;
+    s.human_stances_over_1cm += c.human_stances_over_1cm;
     s.max_stance_drift_m = std::max(s.max_stance_drift_m, c.max_stance_drift_m);
     s.peak_joint_speed_rad_s = std::max(s.peak_joint_speed_rad_s, c.peak_joint_speed_rad_s);
     s.non_converged_frames += static_cast<long long>(c.non_converged_frames.size());

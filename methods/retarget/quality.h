@@ -13,8 +13,9 @@
 //                    source frame on both sides
 //   stances          runs of at least 3 source frames where a human foot is planted (toe sole
 //                    within 2 cm of the floor, toe moving less than 5 cm/s); for each, the largest
-//                    horizontal distance the robot's toe or heel site moves from where it was at
-//                    the start of the stance
+//                    horizontal distance the robot's toe site moves from where it was at the
+//                    start of the stance (and how many stances the human toe itself drifts
+//                    more than 1 cm in)
 //   joint speed      peak |joint_vel| and the joint where it happens
 //   IK               frames flagged as not converged (listed), frames held by the speed limit,
 //                    mean iterations
@@ -48,6 +49,7 @@ struct ClipQuality {
   metrics::PhysicsArtifacts human;
   int stances = 0;
   int stances_over_1cm = 0;
+  int human_stances_over_1cm = 0;    // stances whose human toe itself drifts more than 1 cm
   double max_stance_drift_m = 0.0;
   double peak_joint_speed_rad_s = 0.0;
   std::string peak_joint;
@@ -69,7 +71,7 @@ struct QualitySummary {
   double feet_mean_error_m = 0.0, pelvis_mean_error_m = 0.0, mean_error_m = 0.0;
   long long joint_limit_violations = 0;
   metrics::PhysicsArtifacts robot, robot_sole_sites, human;
-  int stances = 0, stances_over_1cm = 0;
+  int stances = 0, stances_over_1cm = 0, human_stances_over_1cm = 0;
   double max_stance_drift_m = 0.0;
   double peak_joint_speed_rad_s = 0.0;
   long long non_converged_frames = 0;
