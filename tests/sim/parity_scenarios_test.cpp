@@ -46,34 +46,12 @@ std::string Describe(const ScenarioResult& r) {
   return text;
 }
 
-// A scenario passes. `spin` runs RK4 in both engines (the Bullet backend integrates the smooth
-// dynamics with RK4 when the model asks for it): over 10 s on the project G1 the angular momentum
-// drifts 2.6e-7 (Bullet) and 1.7e-7 (MuJoCo) at 1 ms, 6.6e-6 and 4.0e-6 at 5 ms, far inside the
-// issue's 1e-3, and `rfb sim parity` reports PASS. The branch below predates Bullet's RK4 (when
-// Bullet's semi-implicit Euler drifted ~7e-3): should `spin` fail, it only requires MuJoCo (RK4)
-// to meet 1e-3 and Bullet to stay within a first-order bound (1e-2), so a Bullet drift between
-// 1e-3 and 1e-2 would go unnoticed here; `rfb sim parity` still reports it as FAIL.
+// A scenario passes, `spin` included: it runs RK4 in both engines (the Bullet backend integrates
+// the smooth dynamics with RK4 when the model asks for it); over 10 s on the project G1 the angular
+// momentum drifts 2.6e-7 (Bullet) and 1.7e-7 (MuJoCo) at 1 ms, 6.6e-6 and 4.0e-6 at 5 ms, far
+// inside the 1e-3.
 void ExpectPasses(const ScenarioResult& r, const std::string& context = "") {
-  if (r.id != "spin" || r.passed) {
-    EXPECT_TRUE(r.passed) << context << Describe(r);
-    return;
-  }
-  constexpr double kFirstOrderBound = 1e-2;  // over the tests' short horizons
-  bool any = false;
-  for (const ParityMetric& m : r.metrics) {
-    if (m.name.find("angular_momentum_drift") == std::string::npos) continue;
-    const bool mujoco_rk4 = m.name.rfind("mujoco.", 0) == 0 && std::count(m.name.begin(), m.name.end(), '.') == 2;
-    const bool bullet = m.name.rfind("bullet.", 0) == 0;
-    if (mujoco_rk4) {
-      EXPECT_LT(m.value, 1e-3) << context << m.name;
-    }
-    if (bullet) {
-      EXPECT_LT(m.value, kFirstOrderBound) << context << m.name;
-    }
-    any = true;
-  }
-  EXPECT_TRUE(any) << context << Describe(r);
-  for (const std::string& note : r.notes) EXPECT_EQ(note.find(": non"), std::string::npos) << context << note;
+  EXPECT_TRUE(r.passed) << context << Describe(r);
 }
 
 TEST(ParityScenarios, StandingPoseFromKeyframeOrGround) {
