@@ -167,21 +167,26 @@ tables::GenerationMetrics GroundTruthMetrics(const EncodedSplit& split, const Ei
 }
 
 tables::GenerationMetrics MatchedMetrics(const Eigen::MatrixXd& text, const Eigen::MatrixXd& motion,
-                                         const Eigen::MatrixXd& reference_motion, std::uint64_t seed, int replications) {
+                                         const Eigen::MatrixXd& reference_motion, std::uint64_t seed, int replications,
+                                         const std::vector<Eigen::MatrixXd>& multimodality,
+                                         const metrics::MultiModalityOptions& multimodality_options) {
   tables::GenerationMetricOptions options;
   options.replications = replications;
   options.seed = seed;
   options.diversity.pairs = DiversityPairs(motion.rows());
+  options.multimodality = multimodality_options;
   tables::GenerationEmbeddings e;
   e.text = text;
   e.generated = motion;
   e.real = reference_motion;
+  e.multimodality = multimodality;
   return tables::EvaluateGeneration(e, options);
 }
 
 std::string RowText(const tables::GenerationMetrics& row) {
   return "Top1 " + CI(row.top1) + " | Top2 " + CI(row.top2) + " | Top3 " + CI(row.top3) + " | FID " + CI(row.fid, 4) + " | MM-Dist " +
-         CI(row.mm_dist) + " | Div " + CI(row.diversity) + Format(" (%d samples, %d replications)", row.samples, row.replications);
+         CI(row.mm_dist) + " | Div " + CI(row.diversity) + (row.multimodality ? " | MModality " + CI(*row.multimodality) : std::string()) +
+         Format(" (%d samples, %d replications)", row.samples, row.replications);
 }
 
 std::optional<motion::Caption> HeldOutParaphrase(const motion::Caption& caption) {

@@ -46,14 +46,18 @@ EncodedSplit EncodeSplit(const Evaluator& evaluator, const motion::Dataset& data
 tables::GenerationMetrics GroundTruthMetrics(const EncodedSplit& split, const Eigen::MatrixXd& reference_motion, std::uint64_t seed,
                                              int replications = metrics::kDefaultReplications);
 // One text and one motion per sample, matched by row (generated motions and their captions),
-// FID against `reference_motion` (the test split's real motions).
+// FID against `reference_motion` (the test split's real motions). `multimodality`: optional
+// groups of repeated generations, one matrix per caption (samples x 512), scored with
+// `multimodality_options` (empty = no MultiModality).
 tables::GenerationMetrics MatchedMetrics(const Eigen::MatrixXd& text, const Eigen::MatrixXd& motion,
                                          const Eigen::MatrixXd& reference_motion, std::uint64_t seed,
-                                         int replications = metrics::kDefaultReplications);
+                                         int replications = metrics::kDefaultReplications,
+                                         const std::vector<Eigen::MatrixXd>& multimodality = {},
+                                         const metrics::MultiModalityOptions& multimodality_options = {});
 // Diversity pairs for a set of `samples`: 300, or samples / 2 for a set under 600.
 int DiversityPairs(Eigen::Index samples);
 
-std::string RowText(const tables::GenerationMetrics& row);  // "Top1 0.812 ± 0.004 | ..." (stdout)
+std::string RowText(const tables::GenerationMetrics& row);  // "Top1 0.812 ± 0.004 | ... | MModality ..." (stdout)
 
 // --- Held-out paraphrases ----------------------------------------------------------------------
 

@@ -1,17 +1,30 @@
 // rfb eval gen --dataset DIR --motions DIR [--evaluator CKPT|FILE.pt] [--name NAME] --out DIR
 //     [--replications 20] [--seed S] [--word-vectors FILE] [--split test]
+//     [--mm-texts 100] [--mm-samples 30] [--mm-pairs 10]
 //   the generation metrics of a set of generated motions against DIR's test split, with the
 //   physics artifact metrics beside them: the paper's Table 1 columns (R-Precision top-1/2/3,
-//   FID, Diversity | Penetrate, Float, Skate), plus MM-Dist, as a Ground-Truth row and the
-//   method's row, written to OUT/table1.json and OUT/table1.md.
+//   FID, Diversity | Penetrate, Float, Skate), plus MM-Dist and MultiModality, as a Ground-Truth
+//   row and the method's row, written to OUT/table1.json and OUT/table1.md.
 //
 // --motions: HumanML3D layout, new_joint_vecs/<id>.npy (263-d features) for ids of the test
 // split; new_joints/<id>.npy is used for the physics metrics when present (else the joints are
 // recovered from the features); texts/<id>.txt, when present, names the caption the motion was
 // generated from (its first line), else the dataset's first caption of that id is used.
 // --evaluator defaults to the committed data/evaluator/evaluator_quick.ckpt.
+//
+// MultiModality (REFERENCES.md §7: 100 captions x 30 generations, mean L2 over 10 random pairs
+// per caption) reads repeated generations from
+//   --motions/multimodal/<id>/<k>.npy   k = 0..S-1, 263-d features, each one more generation for
+//                                       the caption of new_joint_vecs/<id>.npy
+// where <id> must be one of the generated motions. Every <id> directory must hold at least
+// --mm-samples S files 0.npy..(S-1).npy (only those are read), and there must be at least
+// --mm-texts T such directories (T of them are drawn per replication when there are more);
+// fewer is an InputError naming the directory and the counts. Without multimodal/ the column is
+// left out ("--"). --mm-pairs P (2 P <= S) pairs per caption.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -32,6 +45,7 @@ struct EvalGenArgs {
   int replications = metrics::kDefaultReplications;
   int threads = 1;
   std::uint64_t seed = 0;
+  metrics::MultiModalityOptions multimodality;  // --mm-texts, --mm-samples, --mm-pairs
 };
 
 metrics::PhysicsArtifacts PooledArtifacts(const std::vector<const motion::MotionClip*>& clips) {
@@ -43,7 +57,58 @@ metrics::PhysicsArtifacts PooledArtifacts(const std::vector<const motion::Motion
   return metrics::PoolArtifacts(per_clip);
 }
 
+// The repeated generations of --motions/multimodal/ (layout above), checked against the
+// options' sizes; nullopt when the directory is absent.
+struct RepeatedGenerations {
+  std::vector<std::string> ids;                        // sorted
+  std::vector<std::vector<motion::Features>> samples;  // per id: --mm-samples feature matrices
+};
+
+std::optional<RepeatedGenerations> LoadRepeatedGenerations(const std::string& motions_dir, const motion::Dataset& generated,
+                                                           const metrics::MultiModalityOptions& options) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(motions_dir) / "multimodal";
+  if (!fs::exists(root)) return std::nullopt;
+  if (!fs::is_directory(root)) ThrowInputError(root.string(), 0, "expected a directory of <id>/<k>.npy repeated generations");
+  std::vector<std::string> ids;
+  for (const fs::directory_entry& entry : fs::directory_iterator(root)) {
+    if (!entry.is_directory()) ThrowInputError(entry.path().string(), 0, "expected only <id>/ directories in multimodal/");
+    ids.push_back(entry.path().filename().string());
+  }
+  std::sort(ids.begin(), ids.end());
+  if (static_cast<int>(ids.size()) < options.texts) {
+    ThrowInputError(root.string(), 0, "MultiModality needs " + std::to_string(options.texts) + " captions (--mm-texts) with " +
+                                          std::to_string(options.samples_per_text) + " generations each, found " +
+                                          std::to_string(ids.size()) + " <id>/ directories");
+  }
+  RepeatedGenerations out;
+  for (const std::string& id : ids) {
+    const fs::path dir = root / id;
+    if (!generated.Find(id)) ThrowInputError(dir.string(), 0, "no new_joint_vecs/" + id + ".npy beside it (its caption is that motion's)");
+    int present = 0;
+    while (fs::exists(dir / (std::to_string(present) + ".npy"))) ++present;
+    if (present < options.samples_per_text) {
+      ThrowInputError(dir.string(), 0, "MultiModality needs " + std::to_string(options.samples_per_text) +
+                                           " generations (--mm-samples) as 0.npy..." + std::to_string(options.samples_per_text - 1) +
+                                           ".npy, found " + std::to_string(present));
+    }
+    std::vector<motion::Features> samples;
+    for (int k = 0; k < options.samples_per_text; ++k) {
+      samples.push_back(motion::LoadFeatureFile((dir / (std::to_string(k) + ".npy")).string(), *generated.skeleton));
+    }
+    out.ids.push_back(id);
+    out.samples.push_back(std::move(samples));
+  }
+  return out;
+}
+
 void RunEvalGen(const EvalGenArgs& args) {
+  if (args.multimodality.texts < 1 || args.multimodality.pairs_per_text < 1 ||
+      args.multimodality.samples_per_text < 2 * args.multimodality.pairs_per_text) {
+    ThrowInputError("--mm-texts/--mm-samples/--mm-pairs", 0,
+                    "expected texts >= 1, pairs >= 1 and samples >= 2 x pairs, got " + std::to_string(args.multimodality.texts) + ", " +
+                        std::to_string(args.multimodality.samples_per_text) + ", " + std::to_string(args.multimodality.pairs_per_text));
+  }
   evaluator::Evaluator::SetThreads(args.threads);
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
   const std::string evaluator_path = args.evaluator.empty() ? evaluator::FindProjectFile(evaluator::kDefaultEvaluator) : args.evaluator;
@@ -76,6 +141,22 @@ void RunEvalGen(const EvalGenArgs& args) {
   std::fprintf(stderr, "eval gen: encoding %zu generated motions\n", clips.size());
   const Eigen::MatrixXd text = model.EncodeTexts(captions);
   const Eigen::MatrixXd motion = model.EncodeMotions(features);
+  std::vector<Eigen::MatrixXd> multimodality_groups;
+  if (const std::optional<RepeatedGenerations> repeated = LoadRepeatedGenerations(args.motions, generated, args.multimodality)) {
+    std::vector<const motion::Features*> samples;
+    for (const std::vector<motion::Features>& group : repeated->samples) {
+      for (const motion::Features& sample : group) samples.push_back(&sample);
+    }
+    std::fprintf(stderr, "eval gen: encoding %zu repeated generations (%zu captions x %d)\n", samples.size(), repeated->ids.size(),
+                 args.multimodality.samples_per_text);
+    const Eigen::MatrixXd encoded = model.EncodeMotions(samples);
+    const Eigen::Index per_group = args.multimodality.samples_per_text;
+    for (size_t g = 0; g < repeated->ids.size(); ++g) {
+      multimodality_groups.push_back(encoded.middleRows(static_cast<Eigen::Index>(g) * per_group, per_group));
+    }
+  } else {
+    std::fprintf(stderr, "eval gen: no %s/multimodal/: MultiModality left out\n", args.motions.c_str());
+  }
   std::fprintf(stderr, "eval gen: encoding the %s and train splits\n", args.split.c_str());
   const evaluator::EncodedSplit real = evaluator::EncodeSplit(model, dataset, args.split);
   const evaluator::EncodedSplit train = evaluator::EncodeSplit(model, dataset, "train");
@@ -85,7 +166,8 @@ void RunEvalGen(const EvalGenArgs& args) {
   tables::GenerationTableRow ground_truth{"Ground-Truth", evaluator::GroundTruthMetrics(real, train.motion, args.seed, args.replications),
                                           PooledArtifacts(real_clips)};
   const std::string name = args.name.empty() ? std::filesystem::path(args.motions).filename().string() : args.name;
-  tables::GenerationTableRow method{name, evaluator::MatchedMetrics(text, motion, real.motion, args.seed, args.replications),
+  tables::GenerationTableRow method{name, evaluator::MatchedMetrics(text, motion, real.motion, args.seed, args.replications,
+                                                              multimodality_groups, args.multimodality),
                                     PooledArtifacts(clips)};
 
   tables::GenerationTable table;
@@ -116,6 +198,11 @@ void AddEvalCommands(CLI::App& app) {
   gen->add_option("--replications", args->replications, "replications for the 95% CI")->capture_default_str();
   gen->add_option("--seed", args->seed, "seed of the replications")->capture_default_str();
   gen->add_option("--word-vectors", args->word_vectors, "word vectors (default: the project's)");
+  gen->add_option("--mm-texts", args->multimodality.texts, "MultiModality: captions with repeated generations (multimodal/<id>/)")
+      ->capture_default_str();
+  gen->add_option("--mm-samples", args->multimodality.samples_per_text, "MultiModality: generations per caption (<k>.npy, k < this)")
+      ->capture_default_str();
+  gen->add_option("--mm-pairs", args->multimodality.pairs_per_text, "MultiModality: random pairs per caption")->capture_default_str();
   gen->add_option("--threads", args->threads, "torch threads (embeddings are identical for a fixed count)")->capture_default_str();
   gen->callback([args] { RunEvalGen(*args); });
 }
