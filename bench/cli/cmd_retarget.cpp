@@ -25,6 +25,7 @@
 #include "methods/retarget/retarget.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/project_file.h"
 
 namespace rfb::cli {
 namespace {
@@ -32,8 +33,10 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+constexpr const char* kDefaultModel = "data/robots/g1/g1_29dof.xml";
+
 struct RetargetArgs {
-  std::string input, output, model = "data/robots/g1/g1_29dof.xml", ids;
+  std::string input, output, model = kDefaultModel, ids;
   int clips = 0;
   double fps = 50.0;
   bool velocity_limit = false, report = false, overwrite = false;
@@ -191,7 +194,8 @@ void RunRetarget(const RetargetArgs& args) {
   if (!(args.fps > 0) || args.fps > 1000) ThrowInputError("--fps", 0, "expected a frame rate in (0, 1000]");
   if (args.clips < 0) ThrowInputError("--clips", 0, "expected a non-negative number of clips");
   retarget::RetargetOptions options;
-  options.model_path = args.model;
+  // The default model is the project's G1, found from the working directory or the binary.
+  options.model_path = args.model == kDefaultModel ? FindProjectFile(args.model) : args.model;
   options.output_fps = args.fps;
   options.velocity_limit = args.velocity_limit;
   const retarget::Retargeter retargeter(options);
@@ -206,7 +210,7 @@ void RunRetarget(const RetargetArgs& args) {
   if (ids.empty()) ThrowInputError(args.input, 0, "no clips to retarget");
 
   const fs::path out(args.output);
-  const json settings = {{"model", fs::absolute(args.model).lexically_normal().string()},
+  const json settings = {{"model", fs::absolute(options.model_path).lexically_normal().string()},
                          {"input", fs::absolute(args.input).lexically_normal().string()},
                          {"output_fps", args.fps},
                          {"velocity_limit", args.velocity_limit},

@@ -15,6 +15,7 @@
 #include "sim/env/parity_scenarios.h"
 #include "sim/mjcf/mjcf_importer.h"
 #include "sim/util/error.h"
+#include "sim/util/project_file.h"
 #ifdef RFB_WITH_MUJOCO
 #include "sim/mujoco/mjcf_writer.h"
 #endif
@@ -36,7 +37,9 @@ struct ParityArgs {
   int decimation = 0;
 };
 
-sim::RobotModel LoadModel(const std::string& path) {
+// The default model is the project's G1, found from the working directory or the binary.
+sim::RobotModel LoadModel(const std::string& given) {
+  const std::string path = given == kDefaultModel ? FindProjectFile(given) : given;
   if (!std::filesystem::exists(path)) throw InputError(path + ": no such model file (pass --model FILE)");
   return sim::LoadMjcf(path);
 }
@@ -106,7 +109,7 @@ void RunParity(const ParityArgs& args) {
   if (args.decimation > 0) options.decimation = args.decimation;
   std::string pose_source = "the model's keyframe";
   if (model.keyframes.empty()) {
-    const std::string donor = args.pose_from.empty() ? kDefaultModel : args.pose_from;
+    const std::string donor = args.pose_from.empty() ? FindProjectFile(kDefaultModel) : args.pose_from;
     if (std::filesystem::exists(donor)) {
       options.standing_pose_fallback = sim::StandingJointAngles(LoadModel(donor));
       pose_source = "joint angles of the standing keyframe of " + donor + ", root lifted onto the ground";

@@ -7,6 +7,7 @@
 #include "methods/evaluator/evaluator.h"
 #include "methods/motion/corpus.h"
 #include "methods/motion/features.h"
+#include "sim/util/project_file.h"
 
 namespace {
 
@@ -14,7 +15,7 @@ using rfb::evaluator::Evaluator;
 
 struct Inputs {
   rfb::evaluator::WordVectors vectors = rfb::evaluator::WordVectors::Load(rfb::evaluator::FindWordVectors(""));
-  Evaluator evaluator = Evaluator::Load(rfb::evaluator::FindProjectFile(rfb::evaluator::kDefaultEvaluator), vectors);
+  Evaluator evaluator = Evaluator::Load(rfb::FindProjectFile(rfb::evaluator::kDefaultEvaluator), vectors);
   std::vector<rfb::motion::Features> features;
   std::vector<rfb::motion::Caption> captions;
   long frames = 0;

@@ -7,6 +7,7 @@
 
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/project_file.h"
 
 namespace rfb::evaluator {
 namespace {
@@ -94,18 +95,6 @@ Eigen::VectorXf WordVectors::Vector(std::string_view word) const {
   return v;
 }
 
-std::string FindProjectFile(const std::string& relative) {
-  if (std::filesystem::exists(relative)) return relative;
-  std::error_code error;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", error);
-  if (!error) {
-    for (std::filesystem::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path()) {
-      if (std::filesystem::exists(dir / relative)) return (dir / relative).string();
-    }
-  }
-  return relative;
-}
-
-std::string FindWordVectors(const std::string& given) { return given.empty() ? FindProjectFile(kDefaultWordVectors) : given; }
+std::string FindWordVectors(const std::string& given) { return given.empty() ? rfb::FindProjectFile(kDefaultWordVectors) : given; }
 
 }  // namespace rfb::evaluator

@@ -46,11 +46,7 @@ class WordVectors {
 
 // The project's vectors, relative to the source tree's root.
 constexpr const char* kDefaultWordVectors = "data/wordvec/wink_sg100d_50k.bin";
-// A file of the source tree ("data/..."): relative to the working directory when it is there,
-// else in the first parent of the running binary's directory that has it (the binary is built
-// under <root>/build/<dir>/bin/); `relative` itself when neither has it (the loader names it).
-std::string FindProjectFile(const std::string& relative);
-// `given` when not empty, else FindProjectFile(kDefaultWordVectors).
+// `given` when not empty, else rfb::FindProjectFile(kDefaultWordVectors) (sim/util/project_file.h).
 std::string FindWordVectors(const std::string& given);
 
 }  // namespace rfb::evaluator

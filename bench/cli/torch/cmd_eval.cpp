@@ -36,6 +36,7 @@
 #include "methods/motion/features.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/project_file.h"
 
 namespace rfb::cli {
 namespace {
@@ -111,7 +112,7 @@ void RunEvalGen(const EvalGenArgs& args) {
   }
   evaluator::Evaluator::SetThreads(args.threads);
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
-  const std::string evaluator_path = args.evaluator.empty() ? evaluator::FindProjectFile(evaluator::kDefaultEvaluator) : args.evaluator;
+  const std::string evaluator_path = args.evaluator.empty() ? FindProjectFile(evaluator::kDefaultEvaluator) : args.evaluator;
   motion::LoadOptions load;
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   const evaluator::Evaluator model = evaluator::Evaluator::Load(evaluator_path, vectors, dataset.mean, dataset.std);
