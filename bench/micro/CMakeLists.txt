@@ -1,7 +1,12 @@
-# One Google Benchmark binary per source file: bench_<name>.
+# One Google Benchmark binary per source file: bench_<name>. Benchmarks of the learned parts live in
+# torch/ and are the only ones linked with libtorch (loading it costs most of a second per start).
 find_package(benchmark REQUIRED)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-foreach(src IN LISTS bench_sources)
+set(torch_bench_sources)
+if(RFB_WITH_TORCH)
+  file(GLOB torch_bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
+endif()
+foreach(src IN LISTS bench_sources torch_bench_sources)
   get_filename_component(stem ${src} NAME_WE)
   add_executable(bench_${stem} ${src})
   target_link_libraries(bench_${stem} PRIVATE rfb_sim rfb_engines rfb_motion rfb_retarget rfb_metrics rfb_tables benchmark::benchmark rfb_warnings)
@@ -9,7 +14,7 @@ foreach(src IN LISTS bench_sources)
     target_link_libraries(bench_${stem} PRIVATE rfb_sim_mujoco)
     target_compile_definitions(bench_${stem} PRIVATE RFB_WITH_MUJOCO=1)
   endif()
-  if(RFB_WITH_TORCH)
+  if(src IN_LIST torch_bench_sources)
     target_link_libraries(bench_${stem} PRIVATE rfb_evaluator rfb_tracker)
   endif()
 endforeach()
