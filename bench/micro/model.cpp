@@ -21,6 +21,7 @@
 #include "sim/kin/configuration_sampler.h"
 #include "sim/kin/kinematics.h"
 #include "sim/model/load_model.h"
+#include "sim/util/project_file.h"
 #ifdef RFB_WITH_MUJOCO
 #include "sim/mujoco/mujoco222_compat.h"
 #include "sim/mujoco/mujoco_model.h"
@@ -32,11 +33,6 @@ namespace fs = std::filesystem;
 using rfb::sim::Kinematics;
 using rfb::sim::RobotModel;
 
-fs::path SourceRoot() {
-  if (const char* root = std::getenv("RFB_SOURCE_DIR")) return root;
-  return fs::path(__FILE__).parent_path().parent_path().parent_path();  // bench/micro/model.cpp
-}
-
 struct ModelFile {
   std::string label;
   std::string path;
@@ -44,7 +40,7 @@ struct ModelFile {
 
 std::vector<ModelFile> G1Files() {
   std::vector<ModelFile> files;
-  const fs::path project = SourceRoot() / "data/robots/g1/g1_29dof.xml";
+  const fs::path project = rfb::FindProjectFile("data/robots/g1/g1_29dof.xml");
   if (fs::exists(project)) files.push_back({"project_g1_29dof.xml", project.string()});
   if (const char* external = std::getenv("RFB_EXTERNAL_DATA")) {
     const fs::path dir = fs::path(external) / "models/unitree_g1";

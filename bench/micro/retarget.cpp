@@ -5,25 +5,17 @@
 // Target (issue 6): at least 2,000 frames/s.
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
-#include <filesystem>
 #include <vector>
 
 #include "methods/motion/corpus.h"
 #include "methods/retarget/retarget.h"
+#include "sim/util/project_file.h"
 
 namespace {
 
-namespace fs = std::filesystem;
-
-fs::path SourceRoot() {
-  if (const char* root = std::getenv("RFB_SOURCE_DIR")) return root;
-  return fs::path(__FILE__).parent_path().parent_path().parent_path();  // bench/micro/retarget.cpp
-}
-
 void BM_RetargetCorpusClips(benchmark::State& state) {
   rfb::retarget::RetargetOptions options;
-  options.model_path = (SourceRoot() / "data/robots/g1/g1_29dof.xml").string();
+  options.model_path = rfb::FindProjectFile("data/robots/g1/g1_29dof.xml");
   options.velocity_limit = state.range(0) != 0;
   const rfb::retarget::Retargeter retargeter(options);
   std::vector<rfb::motion::JointPositions> clips;

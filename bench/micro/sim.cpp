@@ -29,6 +29,7 @@
 #include "sim/env/parity_scenarios.h"
 #include "sim/env/simulator.h"
 #include "sim/mjcf/mjcf_importer.h"
+#include "sim/util/project_file.h"
 
 namespace {
 
@@ -48,11 +49,9 @@ const char* const kModelNames[] = {"project", "capsules"};
 
 std::string ModelPath(const std::string& name) {
   namespace fs = std::filesystem;
-  if (name == "project") {  // beside the source tree the binary was built in
-    fs::path dir = fs::read_symlink("/proc/self/exe").parent_path();
-    for (int up = 0; up < 6; ++up, dir = dir.parent_path())
-      if (fs::exists(dir / "data/robots/g1/g1_29dof.xml")) return (dir / "data/robots/g1/g1_29dof.xml").string();
-    return "";
+  if (name == "project") {  // in the source tree the binary was built in
+    const std::string p = rfb::FindProjectFile("data/robots/g1/g1_29dof.xml");
+    return fs::exists(p) ? p : "";
   }
   const char* root = std::getenv("RFB_EXTERNAL_DATA");
   if (root == nullptr) return "";

@@ -22,6 +22,7 @@
 #include "sim/control/pd_control.h"
 #include "sim/env/simulator.h"
 #include "sim/mjcf/mjcf_importer.h"
+#include "sim/util/project_file.h"
 
 namespace {
 
@@ -29,13 +30,9 @@ using namespace rfb::sim;
 
 std::string FindModel(const std::string& name) {
   namespace fs = std::filesystem;
-  if (name == "project") {
-    fs::path dir = fs::read_symlink("/proc/self/exe").parent_path();
-    for (int up = 0; up < 5; ++up, dir = dir.parent_path()) {
-      const fs::path p = dir / "data/robots/g1/g1_29dof.xml";
-      if (fs::exists(p)) return p.string();
-    }
-    return "";
+  if (name == "project") {  // in the source tree the binary was built in
+    const std::string p = rfb::FindProjectFile("data/robots/g1/g1_29dof.xml");
+    return fs::exists(p) ? p : "";
   }
   const char* root = std::getenv("RFB_EXTERNAL_DATA");
   if (!root) return "";
