@@ -31,6 +31,15 @@ std::uint64_t Mix(std::uint64_t x) {
 std::uint64_t BatchSeed(std::uint64_t seed, int epoch, int batch) {
   return Mix(Mix(Mix(seed) ^ static_cast<std::uint64_t>(epoch)) ^ static_cast<std::uint64_t>(batch + 1) * 0x51ed27ull);
 }
+
+// The step schedule's rate for 0-based `epoch`.
+double ScheduledRate(const TrainOptions& options, int epoch) {
+  double rate = options.learning_rate;
+  for (int drop : options.lr_drop_epochs) {
+    if (epoch >= drop) rate *= options.lr_drop_factor;
+  }
+  return rate;
+}
 // Uniform integer in [0, n) (rejection on raw draws: the same on every standard library).
 std::uint64_t Uniform(std::mt19937_64& rng, std::uint64_t n) {
   const std::uint64_t limit = ~0ull - (~0ull % n);
@@ -461,6 +470,19 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
     first_epoch = static_cast<int>(position[0].item<double>());
     first_batch = static_cast<int>(position[1].item<double>());
     loss_sum = position[2].item<double>();
+    // The epochs the state has trained (a partial one included) must keep their rates. States
+    // from before the schedule existed trained every epoch at the run's constant rate.
+    const int trained = first_epoch + (first_batch > 0 ? 1 : 0);
+    torch::Tensor history;
+    if (!state.try_read("lr_history", history)) history = torch::full({trained}, options.learning_rate, torch::kDouble);
+    for (int e = 0; e < trained; ++e) {
+      const double before = history[e].item<double>(), now = ScheduledRate(options, e);
+      if (std::abs(before - now) > 1e-12 * before) {
+        ThrowInputError(state_path, 0, "epoch " + std::to_string(e + 1) + " was trained at learning rate " + std::to_string(before) +
+                                           " but this schedule gives it " + std::to_string(now) +
+                                           "; a resumed run may only change the rate of epochs still to come");
+      }
+    }
     summary.resumed_epoch = first_epoch;
     summary.resumed_batch = first_batch;
   }
@@ -476,6 +498,9 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
       archive.write("optimizer", adam);
       archive.write("run", run_key);
       archive.write("position", torch::tensor(std::vector<double>{static_cast<double>(epoch), static_cast<double>(batch), loss_sum}));
+      std::vector<double> history;
+      for (int e = 0; e < epoch + (batch > 0 ? 1 : 0); ++e) history.push_back(ScheduledRate(options, e));
+      archive.write("lr_history", torch::tensor(history, torch::kDouble));
     }
     SaveAtomically(archive, path);
   };
@@ -489,6 +514,9 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
     std::iota(order.begin(), order.end(), 0);
     for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[Uniform(order_rng, i + 1)]);
     if (epoch != first_epoch || first_batch == 0) loss_sum = 0.0;
+    for (auto& group : optimizer.param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(ScheduledRate(options, epoch));
+    }
     for (int b = (epoch == first_epoch ? first_batch : 0); b < batches; ++b) {
       if (options.stop && options.stop->load()) {
         save(state_path, true, epoch, b);

@@ -61,6 +61,11 @@ struct TrainOptions {
   std::uint64_t seed = 0;
   int batch_size = 32;
   double learning_rate = 1e-3;  // Adam (T2M: 1e-4, for many more steps than a CPU run affords)
+  // Step schedule: after each listed number of finished epochs the rate is multiplied by
+  // `lr_drop_factor` (e.g. {12} with 0.1: epochs 13 on at 1e-4). The state remembers the rate
+  // of every epoch it trained, so a resumed run may add a later drop but never rewrite history.
+  std::vector<int> lr_drop_epochs;
+  double lr_drop_factor = 0.1;
   double margin = 10.0;
   // Regularisers that keep unseen paraphrases close to what the grammar taught: each token's
   // vector is dropped (set to the unknown-word zero) with this probability, and Gaussian noise

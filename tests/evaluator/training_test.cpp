@@ -1,5 +1,5 @@
 // Training the evaluator: same seed -> identical weights, an interrupted run resumes to the same
-// weights, encoding does not depend on the batch, the checkpoint refuses other word vectors.
+// weights, rate drops resume but never rewrite trained epochs, encoding does not depend on the batch, the checkpoint refuses other word vectors.
 // Tiny networks on a tiny corpus so that each test takes seconds.
 #include <gtest/gtest.h>
 
@@ -95,6 +95,36 @@ TEST(EvaluatorTraining, InterruptedRunResumesToTheSameWeights) {
   // A state of another run is refused rather than silently mixed in.
   TrainOptions other = TinyOptions(8);
   EXPECT_THROW(Evaluator::Train(TinyCorpus(), Vectors(), Tiny(), other, dir + "/resumed.ckpt"), InputError);
+}
+
+// The step schedule: a drop changes the weights; a run resumed with a drop still to come equals
+// the straight run under that schedule; a schedule that rewrites a trained epoch's rate is refused.
+TEST(EvaluatorTraining, RateDropsAreResumableButNeverRewriteTrainedEpochs) {
+  const std::string dir = test::TempDir();
+  TrainOptions dropped = TinyOptions(9);
+  dropped.epochs = 3;
+  dropped.lr_drop_epochs = {2};
+  Evaluator::Train(TinyCorpus(), Vectors(), Tiny(), dropped, dir + "/straight.ckpt");
+  TrainOptions constant = dropped;
+  constant.lr_drop_epochs.clear();
+  Evaluator::Train(TinyCorpus(), Vectors(), Tiny(), constant, dir + "/constant.ckpt");
+
+  // Two epochs at the constant rate, then on to three with the drop after epoch two.
+  TrainOptions first = constant;
+  first.epochs = 2;
+  Evaluator::Train(TinyCorpus(), Vectors(), Tiny(), first, dir + "/resumed.ckpt");
+  TrainOptions rewrite = dropped;
+  rewrite.lr_drop_epochs = {1};  // epoch 2 was trained at the full rate
+  EXPECT_THROW(Evaluator::Train(TinyCorpus(), Vectors(), Tiny(), rewrite, dir + "/resumed.ckpt"), InputError);
+  const TrainSummary resumed = Evaluator::Train(TinyCorpus(), Vectors(), Tiny(), dropped, dir + "/resumed.ckpt");
+  EXPECT_EQ(resumed.resumed_epoch, 2);
+
+  const auto straight = Probe(Evaluator::Load(dir + "/straight.ckpt", Vectors()));
+  const auto again = Probe(Evaluator::Load(dir + "/resumed.ckpt", Vectors()));
+  const auto undropped = Probe(Evaluator::Load(dir + "/constant.ckpt", Vectors()));
+  EXPECT_TRUE(straight.first == again.first && straight.second == again.second)
+      << "resumed run differs from the straight one by " << (straight.first - again.first).norm();
+  EXPECT_GT((straight.first - undropped.first).norm(), 1e-4) << "the drop changed nothing";
 }
 
 TEST(EvaluatorTraining, EncodingDoesNotDependOnTheBatch) {

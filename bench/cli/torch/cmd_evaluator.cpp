@@ -1,4 +1,5 @@
 // rfb evaluator train --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
+//     [--lr-drop-epochs E1,E2.. [--lr-drop F]]
 //     [--threads T] [--word-vectors FILE] [--conv-hidden N --movement-dim N --motion-hidden N
 //     --text-hidden N | --paper-sizes] [--no-resume]
 //   trains the text-motion evaluator on DIR's train split (methods/evaluator/evaluator.h);
@@ -39,6 +40,12 @@ struct TrainArgs {
 
 void RunTrain(TrainArgs& args) {
   if (args.options.epochs < 1) ThrowInputError("--epochs", 0, "expected at least 1 epoch");
+  for (int drop : args.options.lr_drop_epochs) {
+    if (drop < 1) ThrowInputError("--lr-drop-epochs", 0, "expected epoch counts of at least 1, got " + std::to_string(drop));
+  }
+  if (!(args.options.lr_drop_factor > 0.0 && args.options.lr_drop_factor <= 1.0)) {
+    ThrowInputError("--lr-drop", 0, "expected a factor in (0, 1]");
+  }
   if (args.paper_sizes) args.config = evaluator::EvaluatorConfig::Paper();
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
   motion::LoadOptions load;
@@ -47,9 +54,12 @@ void RunTrain(TrainArgs& args) {
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   args.options.resume = !args.no_resume;
   args.options.stop = &g_stop;
-  args.options.progress = [](int epoch, int epochs, int batch, int batches, double loss, double seconds) {
+  // The ETA uses the rate since this run's first report, so that a resumed run estimates well.
+  args.options.progress = [first_done = -1.0, first_seconds = 0.0](int epoch, int epochs, int batch, int batches, double loss,
+                                                                  double seconds) mutable {
     const double done = (epoch - 1) + static_cast<double>(batch) / batches;
-    const double rate = seconds > 0 ? done / seconds : 0.0;  // epochs per second (this run)
+    if (first_done < 0) first_done = done, first_seconds = seconds;
+    const double rate = seconds > first_seconds ? (done - first_done) / (seconds - first_seconds) : 0.0;  // epochs/s
     std::fprintf(stderr, "evaluator train: epoch %d/%d batch %d/%d loss %.4f  %.1f s, ETA %.0f s\n", epoch, epochs, batch,
                  batches, loss, seconds, rate > 0 ? (epochs - done) / rate : 0.0);
   };
@@ -150,6 +160,10 @@ void AddEvaluatorCommands(CLI::App& app) {
   train->add_option("--seed", train_args->options.seed, "seed (same seed and threads 1 -> identical weights)")->capture_default_str();
   train->add_option("--batch", train_args->options.batch_size, "batch size")->capture_default_str();
   train->add_option("--lr", train_args->options.learning_rate, "Adam learning rate")->capture_default_str();
+  train->add_option("--lr-drop-epochs", train_args->options.lr_drop_epochs,
+                    "epoch counts after which the rate is multiplied by --lr-drop (e.g. 12,16)")
+      ->delimiter(',');
+  train->add_option("--lr-drop", train_args->options.lr_drop_factor, "factor of each rate drop")->capture_default_str();
   train->add_option("--margin", train_args->options.margin, "contrastive margin")->capture_default_str();
   train->add_option("--word-dropout", train_args->options.word_dropout, "probability of dropping a word vector")->capture_default_str();
   train->add_option("--word-noise", train_args->options.word_noise, "noise std on word vectors, relative to their RMS")->capture_default_str();
