@@ -2,11 +2,9 @@ rfb_library(rfb_metrics DIRS metrics DEPS Eigen3::Eigen)
 # rfb_tables: one harness per ablation table (rows, JSON and Markdown), on top of the metrics.
 rfb_library(rfb_tables DIRS tables DEPS rfb_metrics nlohmann_json::nlohmann_json fmt::fmt)
 
+# rfb: every command without libtorch; rfb-learn (beside it): the commands of the learned parts,
+# which rfb runs for them (bench/cli/commands.h says why).
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-if(RFB_WITH_TORCH)  # commands of the learned parts
-  file(GLOB cli_torch_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/torch/*.cpp)
-  list(APPEND cli_sources ${cli_torch_sources})
-endif()
 add_executable(rfb ${cli_sources})
 target_link_libraries(rfb PRIVATE rfb_sim rfb_engines rfb_motion rfb_retarget rfb_metrics rfb_tables CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt rfb_warnings)
 if(RFB_WITH_MUJOCO)
@@ -14,8 +12,17 @@ if(RFB_WITH_MUJOCO)
   target_compile_definitions(rfb PRIVATE RFB_WITH_MUJOCO=1)
 endif()
 if(RFB_WITH_TORCH)
-  target_link_libraries(rfb PRIVATE rfb_evaluator rfb_tracker)
+  file(GLOB cli_torch_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/torch/*.cpp)
+  add_executable(rfb-learn ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp ${cli_torch_sources})
+  target_link_libraries(rfb-learn PRIVATE rfb_evaluator rfb_tracker rfb_engines rfb_sim rfb_motion rfb_metrics rfb_tables
+                        CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt rfb_warnings)
+  target_compile_definitions(rfb-learn PRIVATE RFB_LEARN=1)
+  if(RFB_WITH_MUJOCO)
+    target_link_libraries(rfb-learn PRIVATE rfb_sim_mujoco)
+    target_compile_definitions(rfb-learn PRIVATE RFB_WITH_MUJOCO=1)
+  endif()
   target_compile_definitions(rfb PRIVATE RFB_WITH_TORCH=1)
+  add_dependencies(rfb rfb-learn)  # building rfb builds what it runs
 endif()
 
 if(RFB_BUILD_BENCH)

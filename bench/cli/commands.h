@@ -1,7 +1,11 @@
 // The `rfb` CLI: each area adds its subcommands to the app in its own cmd_*.cpp file, which
-// registers itself at start-up with a CommandRegistrar (bench/cli/*.cpp are compiled into the rfb
-// executable itself, so these static objects are always linked). Commands that need libtorch live
-// in bench/cli/torch/, compiled only when RFB_WITH_TORCH is on.
+// registers itself at start-up with a CommandRegistrar (the cmd_*.cpp files are compiled into the
+// executable itself, so these static objects are always linked).
+//
+// Commands that need libtorch (bench/cli/torch/, built only when RFB_WITH_TORCH is on) go into a
+// second executable, rfb-learn, beside rfb: `rfb` runs it (exec) for the commands listed in
+// kLearnedCommands, so that every other command starts without loading libtorch and its ~300
+// shared libraries (about 0.8 s a start).
 //
 // Exit codes: 0 ok; 1 a check failed or an internal error; 2 bad input (rfb::InputError or a
 // command-line error). A handler reports a failed check by calling SetExitCode(1).
@@ -23,5 +27,17 @@ struct CommandRegistrar {
 };
 
 void AddRegisteredCommands(CLI::App& app);
+
+struct LearnedCommand {
+  const char* name;
+  const char* description;  // the top-level subcommand's help line, in rfb and rfb-learn alike
+};
+inline constexpr LearnedCommand kLearnedCommands[] = {
+    {"eval", "evaluation tables"},
+    {"evaluator", "the text-motion evaluator: train, score, check"},
+    {"policy", "Run externally trained TorchScript policies in Bullet or MuJoCo"},
+};
+// The description of the learned command `name`; throws std::logic_error for a name not listed.
+const char* LearnedCommandDescription(const char* name);
 
 }  // namespace rfb::cli

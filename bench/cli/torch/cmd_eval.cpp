@@ -186,7 +186,7 @@ void RunEvalGen(const EvalGenArgs& args) {
 }
 
 void AddEvalCommands(CLI::App& app) {
-  auto* group = app.add_subcommand("eval", "evaluation tables");
+  auto* group = app.add_subcommand("eval", LearnedCommandDescription("eval"));
   group->require_subcommand(1);
   auto args = std::make_shared<EvalGenArgs>();
   auto* gen = group->add_subcommand("gen", "generation metrics and physics artifacts of generated motions (Table 1)");

@@ -149,7 +149,7 @@ void RunCheck(const CheckArgs& args) {
 }
 
 void AddEvaluatorCommands(CLI::App& app) {
-  auto* group = app.add_subcommand("evaluator", "the text-motion evaluator: train, score, check");
+  auto* group = app.add_subcommand("evaluator", LearnedCommandDescription("evaluator"));
   group->require_subcommand(1);
 
   auto train_args = std::make_shared<TrainArgs>();

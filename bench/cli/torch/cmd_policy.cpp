@@ -149,7 +149,7 @@ void PrintTerms() {
 }
 
 void AddPolicyCommands(CLI::App& app) {
-  CLI::App* policy = app.add_subcommand("policy", "Run externally trained TorchScript policies in Bullet or MuJoCo");
+  CLI::App* policy = app.add_subcommand("policy", LearnedCommandDescription("policy"));
   policy->require_subcommand(1);
 
   auto run_args = std::make_shared<RunArgs>();
