@@ -3,8 +3,11 @@
 #include <unistd.h>
 #include <zip.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -37,7 +40,7 @@ struct DTypeInfo {
 constexpr DTypeInfo kDTypes[] = {
     {NpyDType::kFloat32, "<f4", 4}, {NpyDType::kFloat64, "<f8", 8}, {NpyDType::kInt32, "<i4", 4},
     {NpyDType::kInt64, "<i8", 8},   {NpyDType::kUInt8, "|u1", 1},   {NpyDType::kInt8, "|i1", 1},
-    {NpyDType::kBool, "|b1", 1},
+    {NpyDType::kBool, "|b1", 1},    {NpyDType::kUnicode, "<U", 4},
 };
 
 const DTypeInfo& Info(NpyDType dtype) {
@@ -48,16 +51,97 @@ const DTypeInfo& Info(NpyDType dtype) {
 
 std::string SupportedList() {
   std::string out;
-  for (const auto& info : kDTypes) out += (out.empty() ? "" : ", ") + std::string(info.descr);
+  for (const auto& info : kDTypes)
+    out += (out.empty() ? "" : ", ") + std::string(info.descr) + (info.dtype == NpyDType::kUnicode ? "{n}" : "");
   return out;
 }
 
-NpyDType DTypeFromDescr(const std::string& descr, const std::string& name) {
+// A dtype read from a header, with the bytes one element takes.
+struct ParsedDType {
+  NpyDType dtype;
+  std::int64_t item_size;
+};
+
+ParsedDType DTypeFromDescr(const std::string& descr, const std::string& name) {
   for (const auto& info : kDTypes)
-    if (descr == info.descr) return info.dtype;
+    if (info.dtype != NpyDType::kUnicode && descr == info.descr) return {info.dtype, info.item_size};
+  // '<U{n}': n decimal digits, 1 <= n <= kNpyMaxUnicodeLength.
+  if (descr.size() > 2 && descr.compare(0, 2, "<U") == 0 &&
+      descr.find_first_not_of("0123456789", 2) == std::string::npos) {
+    std::int64_t length = 0;
+    for (std::size_t i = 2; i < descr.size(); ++i) {
+      length = length * 10 + (descr[i] - '0');
+      if (length > kNpyMaxUnicodeLength)
+        Fail(name, "dtype '" + descr + "': string width too large (at most " + std::to_string(kNpyMaxUnicodeLength) +
+                       " characters per element)");
+    }
+    if (length == 0) Fail(name, "unsupported dtype '<U0' (zero-width strings; numpy writes at least '<U1')");
+    return {NpyDType::kUnicode, 4 * length};
+  }
   std::string why;
   if (!descr.empty() && descr[0] == '>') why = " (big-endian data is not supported)";
   Fail(name, "unsupported dtype '" + descr + "'" + why + "; supported: " + SupportedList());
+}
+
+// --- UTF-8 <-> code points, for '<U' arrays.
+
+bool IsValidCodePoint(std::uint32_t c) { return c <= 0x10FFFF && (c < 0xD800 || c > 0xDFFF); }
+
+void AppendUtf8(std::string& out, std::uint32_t c) {
+  if (c < 0x80) {
+    out += static_cast<char>(c);
+  } else if (c < 0x800) {
+    out += static_cast<char>(0xC0 | (c >> 6));
+    out += static_cast<char>(0x80 | (c & 0x3F));
+  } else if (c < 0x10000) {
+    out += static_cast<char>(0xE0 | (c >> 12));
+    out += static_cast<char>(0x80 | ((c >> 6) & 0x3F));
+    out += static_cast<char>(0x80 | (c & 0x3F));
+  } else {
+    out += static_cast<char>(0xF0 | (c >> 18));
+    out += static_cast<char>(0x80 | ((c >> 12) & 0x3F));
+    out += static_cast<char>(0x80 | ((c >> 6) & 0x3F));
+    out += static_cast<char>(0x80 | (c & 0x3F));
+  }
+}
+
+// The code points of well-formed UTF-8 text (no overlong forms, surrogates or values above
+// U+10FFFF); false for anything else.
+bool DecodeUtf8(std::string_view text, std::vector<std::uint32_t>& out) {
+  out.clear();
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const unsigned char lead = static_cast<unsigned char>(text[i]);
+    int extra = 0;
+    std::uint32_t c = 0, min = 0;
+    if (lead < 0x80) {
+      c = lead;
+    } else if ((lead & 0xE0) == 0xC0) {
+      extra = 1, c = lead & 0x1F, min = 0x80;
+    } else if ((lead & 0xF0) == 0xE0) {
+      extra = 2, c = lead & 0x0F, min = 0x800;
+    } else if ((lead & 0xF8) == 0xF0) {
+      extra = 3, c = lead & 0x07, min = 0x10000;
+    } else {
+      return false;
+    }
+    if (text.size() - i - 1 < static_cast<std::size_t>(extra)) return false;
+    for (int k = 1; k <= extra; ++k) {
+      const unsigned char next = static_cast<unsigned char>(text[i + k]);
+      if ((next & 0xC0) != 0x80) return false;
+      c = (c << 6) | (next & 0x3F);
+    }
+    if (c < min || !IsValidCodePoint(c)) return false;
+    out.push_back(c);
+    i += 1 + extra;
+  }
+  return true;
+}
+
+std::string HexCodePoint(std::uint32_t c) {
+  char text[16];
+  std::snprintf(text, sizeof(text), "U+%04X", static_cast<unsigned>(c));
+  return text;
 }
 
 // --- A parser for the header, a Python dict literal such as
@@ -222,10 +306,29 @@ T LoadLittleEndian(const char* p) {
   return value;
 }
 
-void DecodeData(std::string_view data, NpyArray& array) {
+// Decodes `data` (already checked to be n x item_size bytes) into the array's vector.
+void DecodeData(std::string_view data, std::int64_t item_size, NpyArray& array, const std::string& name) {
   const std::int64_t n = array.NumElements();
   const char* p = data.data();
   switch (array.dtype) {
+    case NpyDType::kUnicode: {
+      const std::int64_t width = item_size / 4;  // code points per element
+      array.strings.resize(n);
+      for (std::int64_t i = 0; i < n; ++i) {
+        const char* element = p + i * item_size;
+        std::int64_t length = width;  // trailing NULs are padding, as numpy reads them
+        while (length > 0 && LoadLittleEndian<std::uint32_t>(element + 4 * (length - 1)) == 0) --length;
+        std::string& text = array.strings[i];
+        for (std::int64_t k = 0; k < length; ++k) {
+          const std::uint32_t c = LoadLittleEndian<std::uint32_t>(element + 4 * k);
+          if (!IsValidCodePoint(c))
+            Fail(name, "string element " + std::to_string(i) + ", character " + std::to_string(k) + ": invalid code point " +
+                           HexCodePoint(c) + " (a surrogate or above U+10FFFF)");
+          AppendUtf8(text, c);
+        }
+      }
+      break;
+    }
     case NpyDType::kFloat32:
       array.floats.resize(n);
       for (std::int64_t i = 0; i < n; ++i) array.floats[i] = LoadLittleEndian<float>(p + 4 * i);
@@ -278,7 +381,7 @@ std::int64_t CheckedInteger(double value, NpyDType dtype) {
     case NpyDType::kUInt8: low = 0; high = 255; break;
     case NpyDType::kInt8: low = -128; high = 127; break;
     case NpyDType::kBool: return value != 0.0 ? 1 : 0;
-    default: throw std::logic_error("CheckedInteger on a float dtype");
+    default: throw std::logic_error("CheckedInteger on a float or string dtype");
   }
   const double rounded = std::nearbyint(value);
   if (!std::isfinite(value) || rounded < low || rounded > high)
@@ -299,6 +402,7 @@ std::int64_t NpyArray::NumElements() const {
 }
 
 double NpyArray::ValueAsDouble(std::int64_t flat_index) const {
+  if (dtype == NpyDType::kUnicode) ThrowInputError("npy array", 0, "expected a numeric array, got strings ('<U')");
   return IsFloatingPoint(dtype) ? floats.at(flat_index) : static_cast<double>(ints.at(flat_index));
 }
 
@@ -327,12 +431,13 @@ NpyArray ParseNpy(std::string_view bytes, const std::string& name) {
   const HeaderParser::Header header = HeaderParser(header_text, name).Parse();
 
   NpyArray array;
-  array.dtype = DTypeFromDescr(header.descr, name);
+  const ParsedDType parsed = DTypeFromDescr(header.descr, name);
+  array.dtype = parsed.dtype;
   if (header.fortran_order) Fail(name, "expected C order (fortran_order is True)");
   array.shape = header.shape;
 
   const std::string_view data = bytes.substr(header_start + header_len);
-  const std::int64_t item_size = NpyItemSize(array.dtype);
+  const std::int64_t item_size = parsed.item_size;  // >= 1 and <= 4 x kNpyMaxUnicodeLength
   const std::int64_t count = CheckedProduct(array.shape, std::numeric_limits<std::int64_t>::max() / item_size);
   if (count < 0) Fail(name, "shape " + ShapeText(array.shape) + " is too large");
   const std::uint64_t needed = static_cast<std::uint64_t>(count * item_size);
@@ -342,7 +447,7 @@ NpyArray ParseNpy(std::string_view bytes, const std::string& name) {
   if (data.size() > needed)
     Fail(name, "shape/data size mismatch: shape " + ShapeText(array.shape) + " of " + header.descr + " needs " +
                    std::to_string(needed) + " data bytes, " + std::to_string(data.size()) + " present");
-  DecodeData(data, array);
+  DecodeData(data, item_size, array, name);
   return array;
 }
 
@@ -351,12 +456,33 @@ NpyArray ReadNpy(const std::string& path) { return ParseNpy(ReadFileToString(pat
 std::string SerializeNpy(const NpyArray& array) {
   const std::int64_t n = array.NumElements();
   const bool floating = IsFloatingPoint(array.dtype);
-  const std::size_t stored = floating ? array.floats.size() : array.ints.size();
+  const bool text = array.dtype == NpyDType::kUnicode;
+  const std::size_t stored = floating ? array.floats.size() : text ? array.strings.size() : array.ints.size();
   if (static_cast<std::int64_t>(stored) != n)
     throw std::invalid_argument("SerializeNpy: " + std::to_string(stored) + " values for shape " + ShapeText(array.shape));
 
-  std::string header = "{'descr': '" + std::string(NpyDescr(array.dtype)) + "', 'fortran_order': False, 'shape': " +
-                       ShapeText(array.shape) + ", }";
+  // Strings: the code points of each element, and the width of the longest (at least 1).
+  std::vector<std::vector<std::uint32_t>> code_points(text ? n : 0);
+  std::size_t item_size = static_cast<std::size_t>(NpyItemSize(array.dtype));
+  std::string descr = NpyDescr(array.dtype);
+  if (text) {
+    std::size_t width = 1;
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (!DecodeUtf8(array.strings[i], code_points[i]))
+        throw std::invalid_argument("SerializeNpy: string element " + std::to_string(i) + " is not valid UTF-8");
+      if (!code_points[i].empty() && code_points[i].back() == 0)
+        throw std::invalid_argument("SerializeNpy: string element " + std::to_string(i) +
+                                    " ends in a NUL character, which a '<U' array cannot keep (read as padding)");
+      width = std::max(width, code_points[i].size());
+    }
+    if (width > static_cast<std::size_t>(kNpyMaxUnicodeLength) || (n > 0 && 4 * width > SIZE_MAX / 2 / static_cast<std::size_t>(n)))
+      throw std::invalid_argument("SerializeNpy: strings of " + std::to_string(width) + " characters are too long for a '<U' array of " +
+                                  std::to_string(n) + " elements");
+    item_size = 4 * width;
+    descr += std::to_string(width);
+  }
+
+  std::string header = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + ShapeText(array.shape) + ", }";
   // Pad with spaces and a final newline so that the data starts on a 64-byte boundary.
   auto padded_length = [&](std::size_t prelude) {
     const std::size_t unpadded = prelude + header.size() + 1;
@@ -376,10 +502,13 @@ std::string SerializeNpy(const NpyArray& array) {
   }
   out += header;
   const std::size_t data_start = out.size();
-  out.resize(data_start + static_cast<std::size_t>(n) * NpyItemSize(array.dtype));
+  out.resize(data_start + static_cast<std::size_t>(n) * item_size);  // zero-filled: NUL padding for strings
   char* p = out.data() + data_start;
   for (std::int64_t i = 0; i < n; ++i) {
     switch (array.dtype) {
+      case NpyDType::kUnicode:
+        for (std::size_t k = 0; k < code_points[i].size(); ++k) StoreLittleEndian(p + i * item_size + 4 * k, code_points[i][k]);
+        break;
       case NpyDType::kFloat32: StoreLittleEndian(p + 4 * i, static_cast<float>(array.floats[i])); break;
       case NpyDType::kFloat64: StoreLittleEndian(p + 8 * i, array.floats[i]); break;
       case NpyDType::kInt32: StoreLittleEndian(p + 4 * i, static_cast<std::int32_t>(array.ints[i])); break;
@@ -395,6 +524,7 @@ std::string SerializeNpy(const NpyArray& array) {
 void WriteNpy(const std::string& path, const NpyArray& array) { WriteFileAtomically(path, SerializeNpy(array)); }
 
 NpyArray NpyFromMatrix(const RowMatrixXd& matrix, NpyDType dtype, std::vector<std::int64_t> shape) {
+  if (dtype == NpyDType::kUnicode) throw std::invalid_argument("NpyFromMatrix: a matrix has no string ('<U') form");
   NpyArray array;
   array.dtype = dtype;
   array.shape = shape.empty() ? std::vector<std::int64_t>{matrix.rows(), matrix.cols()} : std::move(shape);
@@ -418,7 +548,8 @@ NpyArray NpyFromVector(const Eigen::VectorXd& vector, NpyDType dtype) {
   return NpyFromMatrix(row, dtype, {vector.size()});
 }
 
-RowMatrixXd MatrixFromNpy(const NpyArray& array) {
+RowMatrixXd MatrixFromNpy(const NpyArray& array, const std::string& name) {
+  if (array.dtype == NpyDType::kUnicode) Fail(name, "expected a numeric array, got strings ('<U')");
   const std::int64_t n = array.NumElements();
   Eigen::Index rows = 1, cols = 1;
   if (array.shape.size() == 1) {

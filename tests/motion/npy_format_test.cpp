@@ -71,6 +71,15 @@ void ExpectSameArray(const NpyArray& a, const NpyArray& b) {
   EXPECT_EQ(a.shape, b.shape);
   EXPECT_EQ(a.floats, b.floats);
   EXPECT_EQ(a.ints, b.ints);
+  EXPECT_EQ(a.strings, b.strings);
+}
+
+NpyArray StringArray(std::vector<std::int64_t> shape, std::vector<std::string> values) {
+  NpyArray a;
+  a.dtype = NpyDType::kUnicode;
+  a.shape = std::move(shape);
+  a.strings = std::move(values);
+  return a;
 }
 
 TEST(NpyFormat, RoundTripsEveryDtypeThroughAFile) {
@@ -167,7 +176,7 @@ TEST(NpyFormat, BadInputsAreInputErrorsNamingTheFile) {
   ExpectParseError("", "truncated");
   ExpectParseError(good + "xx", "size mismatch");
   ExpectParseError(MakeNpy(1, "{'descr': '>f8', 'fortran_order': False, 'shape': (2,), }", Raw<double>({1, 2})), "unsupported dtype '>f8'");
-  ExpectParseError(MakeNpy(1, "{'descr': '<U4', 'fortran_order': False, 'shape': (1,), }", std::string(16, 'a')), "unsupported dtype '<U4'");
+  ExpectParseError(MakeNpy(1, "{'descr': '|S4', 'fortran_order': False, 'shape': (1,), }", std::string(4, 'a')), "unsupported dtype '|S4'");
   ExpectParseError(MakeNpy(1, "{'descr': '|O', 'fortran_order': False, 'shape': (1,), }", std::string(8, '\0')), "unsupported dtype '|O'");
   ExpectParseError(MakeNpy(1, "{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (1,), }", std::string(4, '\0')), "unsupported dtype");
   ExpectParseError(MakeNpy(1, "{'descr': '<f8', 'fortran_order': True, 'shape': (2,), }", Raw<double>({1, 2})), "expected C order");
@@ -189,6 +198,115 @@ TEST(NpyFormat, BadInputsAreInputErrorsNamingTheFile) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
   EXPECT_THROW(ReadNpy(dir + "/missing.npy"), InputError);
+}
+
+// --- '<U' string arrays.
+
+// UTF-32LE bytes of three '<U5' elements, written out: "hüfte" (ü = U+00FC, 5 characters, no
+// padding), "knee" (one NUL code point of padding), "" (all padding).
+const std::string kHuefteKneeEmpty = std::string("h\0\0\0\xFC\0\0\0f\0\0\0t\0\0\0e\0\0\0", 20) +
+                                     std::string("k\0\0\0n\0\0\0e\0\0\0e\0\0\0\0\0\0\0", 20) + std::string(20, '\0');
+
+TEST(NpyStrings, ParsesAHandBuiltU5File) {
+  const std::string dict = "{'descr': '<U5', 'fortran_order': False, 'shape': (3,), }";
+  // numpy's layout for np.save(f, np.array(["hüfte", "knee", ""])): a 1.0 header padded with
+  // spaces and a newline to 128 bytes (data 64-byte aligned), then the 60 data bytes.
+  const std::string header = dict + std::string(117 - dict.size(), ' ') + "\n";
+  const std::string file = std::string("\x93NUMPY\x01\x00\x76\x00", 10) + header + kHuefteKneeEmpty;
+  ASSERT_EQ(file.size(), 128u + 60u);
+  const NpyArray a = ParseNpy(file, "names.npy");
+  EXPECT_EQ(a.dtype, NpyDType::kUnicode);
+  EXPECT_EQ(a.shape, std::vector<std::int64_t>{3});
+  EXPECT_EQ(a.strings, (std::vector<std::string>{"h\xC3\xBC" "fte", "knee", ""}));  // UTF-8
+  EXPECT_TRUE(a.ints.empty());
+  EXPECT_TRUE(a.floats.empty());
+  // Writing the strings back gives the same bytes: width 5 from the longest, NUL padding.
+  EXPECT_EQ(SerializeNpy(a), file);
+}
+
+TEST(NpyStrings, KeepsEmbeddedNulsAndDropsOnlyTrailingOnes) {
+  // "a\0b" in '<U4': a, NUL, b, NUL padding.
+  const NpyArray a = ParseNpy(MakeNpy(1, "{'descr': '<U4', 'fortran_order': False, 'shape': (1,), }",
+                                      std::string("a\0\0\0\0\0\0\0b\0\0\0\0\0\0\0", 16)),
+                              "nul.npy");
+  EXPECT_EQ(a.strings, std::vector<std::string>{std::string("a\0b", 3)});
+  EXPECT_EQ(ParseNpy(SerializeNpy(a), "again").strings, a.strings);
+}
+
+TEST(NpyStrings, RoundTripsThroughFilesAndNpz) {
+  const std::string dir = test::TempDir();
+  // 2-d (2, 3), ASCII, Latin-1, CJK (3-byte UTF-8) and a character beyond the BMP (4 bytes).
+  const NpyArray names = StringArray({2, 3}, {"left_hip_pitch_joint", "h\xC3\xBC" "fte", "", "\xE8\x86\x9D",
+                                              "\xF0\x9F\xA6\xBF leg", "x"});
+  WriteNpy(dir + "/names.npy", names);
+  const NpyArray back = ReadNpy(dir + "/names.npy");
+  ExpectSameArray(names, back);
+  const std::string bytes = ReadFileToString(dir + "/names.npy");
+  EXPECT_NE(bytes.find("{'descr': '<U20', 'fortran_order': False, 'shape': (2, 3), }"), std::string::npos);
+  EXPECT_EQ(bytes.size(), 128u + 6 * 20 * 4);
+  // U+1F9BF as one UTF-32LE code point, not a surrogate pair.
+  EXPECT_NE(bytes.find(std::string("\xBF\xF9\x01\x00 \0\0\0l\0\0\0", 12)), std::string::npos);
+
+  // Scalars, empty arrays and all-empty strings: at least '<U1', as numpy writes.
+  const NpyArray scalar = StringArray({}, {"pelvis"});
+  ExpectSameArray(scalar, ParseNpy(SerializeNpy(scalar), "scalar"));
+  const NpyArray none = StringArray({0}, {});
+  EXPECT_NE(SerializeNpy(none).find("'<U1'"), std::string::npos);
+  ExpectSameArray(none, ParseNpy(SerializeNpy(none), "none"));
+  const NpyArray blanks = StringArray({2}, {"", ""});
+  EXPECT_NE(SerializeNpy(blanks).find("'<U1'"), std::string::npos);
+  ExpectSameArray(blanks, ParseNpy(SerializeNpy(blanks), "blanks"));
+
+  std::map<std::string, NpyArray> arrays;
+  arrays["names"] = names;
+  arrays["fps"] = IntArray(NpyDType::kInt64, {1}, {50});
+  WriteNpz(dir + "/mixed.npz", arrays, true);
+  const auto npz = ReadNpz(dir + "/mixed.npz");
+  ExpectSameArray(names, npz.at("names"));
+}
+
+TEST(NpyStrings, BadStringDataIsAnInputError) {
+  auto u = [](const std::string& descr, const std::string& shape, const std::string& data) {
+    return MakeNpy(1, "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shape + ", }", data);
+  };
+  ExpectParseError(u(">U4", "(1,)", std::string(16, '\0')), "unsupported dtype '>U4' (big-endian");
+  ExpectParseError(u("|U4", "(1,)", std::string(16, '\0')), "unsupported dtype '|U4'");
+  ExpectParseError(u("<U", "(1,)", ""), "unsupported dtype '<U'");
+  ExpectParseError(u("<U4x", "(1,)", std::string(16, '\0')), "unsupported dtype '<U4x'");
+  ExpectParseError(u("<U0", "(1,)", ""), "'<U0'");
+  // Data sizes that are not elements x 4 x width.
+  ExpectParseError(u("<U2", "(1,)", std::string(7, '\0')), "truncated");
+  ExpectParseError(u("<U2", "(1,)", std::string(9, '\0')), "size mismatch");
+  ExpectParseError(u("<U5", "(3,)", kHuefteKneeEmpty.substr(0, 59)), "needs 60 data bytes");
+  // Code points that are no characters: above U+10FFFF, a surrogate; the element is named.
+  ExpectParseError(u("<U2", "(2,)", Raw<std::uint32_t>({'a', 0, 'b', 0x110000})), "element 1, character 1: invalid code point U+110000");
+  ExpectParseError(u("<U1", "(1,)", Raw<std::uint32_t>({0xD800})), "invalid code point U+D800");
+  ExpectParseError(u("<U1", "(1,)", Raw<std::uint32_t>({0xFFFFFFFF})), "invalid code point U+FFFFFFFF");
+  // Absurd widths and sizes: an error, not an allocation or an overflow.
+  ExpectParseError(u("<U99999999999", "(1,)", ""), "too large");
+  ExpectParseError(u("<U99999999999999999999999999", "(1,)", ""), "too large");
+  ExpectParseError(u("<U536870912", "(0,)", ""), "too large");
+  ExpectParseError(u("<U536870911", "(99999999999,)", ""), "too large");
+  ExpectParseError(u("<U536870911", "(0, 4294967296, 4294967296)", ""), "too large");
+  // The widest accepted width still parses when no element is present.
+  EXPECT_TRUE(ParseNpy(u("<U536870911", "(0, 2)", ""), "empty").strings.empty());
+}
+
+TEST(NpyStrings, TextIsNoNumberAndBadStringsAreNotWritten) {
+  const NpyArray names = StringArray({2}, {"a", "b"});
+  try {
+    MatrixFromNpy(names, "motion.npy");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("motion.npy: expected a numeric array, got strings"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(names.ValueAsDouble(0), InputError);
+  EXPECT_THROW(NpyFromMatrix(RowMatrixXd::Zero(1, 2), NpyDType::kUnicode), std::invalid_argument);
+  EXPECT_THROW(SerializeNpy(StringArray({3}, {"a", "b"})), std::invalid_argument);             // 2 values, 3 elements
+  EXPECT_THROW(SerializeNpy(StringArray({1}, {"\xC3"})), std::invalid_argument);               // cut UTF-8
+  EXPECT_THROW(SerializeNpy(StringArray({1}, {"\xED\xA0\x80"})), std::invalid_argument);       // a surrogate
+  EXPECT_THROW(SerializeNpy(StringArray({1}, {"\xC1\x81"})), std::invalid_argument);            // overlong 'A'
+  EXPECT_THROW(SerializeNpy(StringArray({1}, {std::string("ab\0", 3)})), std::invalid_argument);  // trailing NUL
 }
 
 TEST(NpyFormat, MatrixConversions) {
