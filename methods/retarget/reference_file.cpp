@@ -4,17 +4,17 @@
 #include <map>
 
 #include "methods/motion/npy.h"
+#include "sim/util/error.h"
 
 namespace rfb::retarget {
 namespace {
 
+// A 1-d '<U' array, as numpy stores a list of str.
 motion::NpyArray NamesArray(const std::vector<std::string>& names) {
-  std::string text;
-  for (std::size_t i = 0; i < names.size(); ++i) text += (i ? "\n" : "") + names[i];
   motion::NpyArray array;
-  array.dtype = motion::NpyDType::kUInt8;
-  array.shape = {static_cast<std::int64_t>(text.size())};
-  for (unsigned char c : text) array.ints.push_back(c);
+  array.dtype = motion::NpyDType::kUnicode;
+  array.shape = {static_cast<std::int64_t>(names.size())};
+  array.strings = names;
   return array;
 }
 
@@ -39,6 +39,16 @@ std::vector<std::string> NamesFromBytes(const std::vector<long long>& bytes) {
   }
   if (names.size() == 1 && names[0].empty()) names.clear();
   return names;
+}
+
+std::vector<std::string> NamesFromNpy(const motion::NpyArray& array, const std::string& where) {
+  if (array.shape.size() == 1 && array.dtype == motion::NpyDType::kUnicode) return array.strings;
+  if (array.shape.size() == 1 && array.dtype == motion::NpyDType::kUInt8)
+    return NamesFromBytes(std::vector<long long>(array.ints.begin(), array.ints.end()));
+  std::string descr = motion::NpyDescr(array.dtype);
+  if (array.dtype == motion::NpyDType::kUnicode) descr += "{n}";
+  ThrowInputError(where, 0, "expected the names as a 1-d '<U' string array (or the older 1-d uint8 text, one name per line), got " +
+                                std::to_string(array.shape.size()) + "-d '" + descr + "'");
 }
 
 void WriteReferenceNpz(const std::string& path, const ReferenceMotion& ref) {

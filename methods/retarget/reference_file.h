@@ -8,8 +8,9 @@
 //   body_lin_vel_w  (T, B, 3) float32, m/s
 //   body_ang_vel_w  (T, B, 3) float32, rad/s, world frame
 // and ours:
-//   joint_names, body_names   uint8: the names, UTF-8, one per line (this project's .npy code
-//                             has no string dtype; bytes(a).decode().split("\n") in numpy)
+//   joint_names, body_names   (N,) '<U{longest}' strings: numpy str arrays, so that
+//                             np.load(f)["joint_names"] lists the names (files written before
+//                             this form hold uint8 UTF-8 text, one name per line; still read)
 //   qpos            (T, 36) float64: root xyz, root quat wxyz, joints
 //   foot_contact    (T, 2) bool: left, right
 //   ik_converged    (T,) bool: false where the IK did not converge (see retarget.h)
@@ -18,13 +19,19 @@
 #include <string>
 #include <vector>
 
+#include "methods/motion/npy.h"
 #include "methods/retarget/retarget.h"
 
 namespace rfb::retarget {
 
 void WriteReferenceNpz(const std::string& path, const ReferenceMotion& reference);
 
-// Names stored as uint8 text, and back.
+// The names of a joint_names / body_names array: a 1-d '<U' string array, or the older 1-d uint8
+// array of UTF-8 text with one name per line. Anything else is an InputError naming `where`
+// (e.g. "file.npz:joint_names").
+std::vector<std::string> NamesFromNpy(const motion::NpyArray& array, const std::string& where);
+
+// The older form's uint8 text split at newlines ("" gives no names).
 std::vector<std::string> NamesFromBytes(const std::vector<long long>& bytes);
 
 }  // namespace rfb::retarget

@@ -53,10 +53,14 @@ TEST(RetargetCli, WritesReferencesAndReportAndResumes) {
   EXPECT_EQ(npz.at("body_quat_w").shape, (std::vector<std::int64_t>{T, 30, 4}));
   EXPECT_EQ(npz.at("body_ang_vel_w").shape, (std::vector<std::int64_t>{T, 30, 3}));
   EXPECT_EQ(npz.at("foot_contact").shape, (std::vector<std::int64_t>{T, 2}));
-  const std::vector<long long> name_bytes(npz.at("joint_names").ints.begin(), npz.at("joint_names").ints.end());
-  const std::vector<std::string> names = NamesFromBytes(name_bytes);
+  EXPECT_EQ(npz.at("joint_names").dtype, motion::NpyDType::kUnicode);  // numpy str arrays
+  EXPECT_EQ(npz.at("body_names").dtype, motion::NpyDType::kUnicode);
+  const std::vector<std::string> names = NamesFromNpy(npz.at("joint_names"), "joint_names");
   ASSERT_EQ(names.size(), 29u);
   EXPECT_EQ(names[3], "left_knee_joint");
+  const std::vector<std::string> bodies = NamesFromNpy(npz.at("body_names"), "body_names");
+  ASSERT_EQ(bodies.size(), 30u);
+  EXPECT_EQ(bodies[0], "pelvis");
   // Quaternions are unit, wxyz.
   const auto& quat = npz.at("body_quat_w").floats;
   EXPECT_NEAR(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3], 1.0, 1e-6);
