@@ -1,6 +1,6 @@
 rfb_library(rfb_metrics DIRS metrics DEPS Eigen3::Eigen)
 # rfb_tables: one harness per ablation table (rows, JSON and Markdown), on top of the metrics.
-rfb_library(rfb_tables DIRS tables DEPS rfb_metrics nlohmann_json::nlohmann_json fmt::fmt)
+rfb_library(rfb_tables DIRS tables DEPS rfb_metrics rfb_util nlohmann_json::nlohmann_json fmt::fmt tomlplusplus::tomlplusplus)
 
 # rfb: every command without libtorch; rfb-learn (beside it): the commands of the learned parts,
 # which rfb runs for them (bench/cli/commands.h says why).

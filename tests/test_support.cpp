@@ -29,10 +29,13 @@ std::string TempDir() {
   return dir.string();
 }
 
-CliResult RunCli(const std::string& args) {
+std::string CliPath() {
   const char* cli = std::getenv("RFB_CLI");
-  std::string binary = cli ? cli : std::string(RFB_BINARY_DIR) + "/bin/rfb";
-  std::string command = binary + " " + args + " 2>&1";
+  return cli ? cli : std::string(RFB_BINARY_DIR) + "/bin/rfb";
+}
+
+CliResult RunCli(const std::string& args) {
+  std::string command = CliPath() + " " + args + " 2>&1";
   CliResult result;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (pipe == nullptr) return result;

@@ -23,7 +23,9 @@ struct CliResult {
   int exit_code = -1;
   std::string output;  // stdout and stderr together
 };
-// Runs `rfb <args>` (the binary built beside the tests) through the shell.
+// The rfb binary built beside the tests ($RFB_CLI, set by ctest, else <build>/bin/rfb).
+std::string CliPath();
+// Runs `rfb <args>` (CliPath()) through the shell.
 CliResult RunCli(const std::string& args);
 
 }  // namespace rfb::test

@@ -393,7 +393,7 @@ void CheckStatistics(const fs::path& root, const motion::SkeletonSpec& skeleton,
         findings.Error(path.string(), "expected shape (" + std::to_string(skeleton.FeatureDim()) + ",)");
         continue;
       }
-      const Eigen::VectorXd values = motion::MatrixFromNpy(array).row(0).transpose();
+      const Eigen::VectorXd values = motion::MatrixFromNpy(array, path.string()).row(0).transpose();
       if (!values.allFinite()) findings.Error(path.string(), "non-finite value");
       else if (std::string(stat) == "Std" && (values.array() <= 0.0).any())
         findings.Error(path.string(), std::to_string((values.array() <= 0.0).count()) + " columns are <= 0");

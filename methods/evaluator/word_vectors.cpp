@@ -7,6 +7,7 @@
 
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/hash.h"
 #include "sim/util/project_file.h"
 
 namespace rfb::evaluator {
@@ -16,15 +17,6 @@ std::string Lower(std::string_view word) {
   std::string out(word);
   std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return out;
-}
-
-std::uint64_t Fnv1a(std::string_view bytes) {
-  std::uint64_t hash = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  return hash;
 }
 
 template <typename T>

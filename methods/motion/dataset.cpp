@@ -125,7 +125,7 @@ Features LoadFeatures(const std::string& path, const SkeletonSpec& skeleton) {
   if (array.shape[1] != skeleton.FeatureDim())
     ThrowInputError(path, 0, "feature width " + std::to_string(array.shape[1]) + ", expected " + std::to_string(skeleton.FeatureDim()) +
                                  " (" + skeleton.name + ")");
-  Features features = MatrixFromNpy(array);
+  Features features = MatrixFromNpy(array, path);
   if (!features.allFinite()) ThrowInputError(path, 0, "non-finite feature value");
   return features;
 }
@@ -137,7 +137,7 @@ JointPositions LoadJoints(const std::string& path, const SkeletonSpec& skeleton)
   const bool two_d = array.shape.size() == 2 && array.shape[1] == 3 * J;
   if (!three_d && !two_d)
     ThrowInputError(path, 0, "expected joints of shape (frames, " + std::to_string(J) + ", 3)");
-  JointPositions joints = MatrixFromNpy(array);
+  JointPositions joints = MatrixFromNpy(array, path);
   if (!joints.allFinite()) ThrowInputError(path, 0, "non-finite joint position");
   return joints;
 }
@@ -311,7 +311,7 @@ Dataset LoadDataset(const std::string& dir, const SkeletonSpec& skeleton, const 
     const NpyArray array = ReadNpy(path.string());
     if (array.shape != std::vector<std::int64_t>{skeleton.FeatureDim()})
       ThrowInputError(path.string(), 0, "expected shape (" + std::to_string(skeleton.FeatureDim()) + ",)");
-    Eigen::VectorXd values = MatrixFromNpy(array).row(0).transpose();
+    Eigen::VectorXd values = MatrixFromNpy(array, path.string()).row(0).transpose();
     (std::string(stat) == "Mean" ? dataset.mean : dataset.std) = values;
   }
 

@@ -1,0 +1,66 @@
+// rfb run [PROFILE] [--out DIR] [--stages a,b] [--force]
+//   runs a profile's stages (bench/tables/run_profile.h) in a run directory (default
+//   runs/<profile name>), reusing every stage whose manifest still matches; writes run.json and
+//   run.md there. Exit code: 0, or the failed stage's (2 bad input, 1 failure, 130 interrupted).
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench/cli/commands.h"
+#include "bench/tables/run_profile.h"
+#include "sim/util/project_file.h"
+
+namespace rfb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunArgs {
+  std::string profile = "data/profiles/quick.toml";
+  std::string out;
+  std::vector<std::string> stages;
+  bool force = false;
+};
+
+void RunRun(const RunArgs& args) {
+  const tables::Profile profile = tables::LoadProfile(FindProjectFile(args.profile));
+  tables::RunOptions options;
+  options.run_dir = args.out.empty() ? "runs/" + profile.name : args.out;
+  options.executable = fs::read_symlink("/proc/self/exe").string();
+  options.tool_files.push_back(options.executable);
+  const fs::path learn = fs::path(options.executable).parent_path() / "rfb-learn";
+  if (fs::exists(learn)) options.tool_files.push_back(learn.string());
+  options.only = args.stages;
+  options.force = args.force;
+  options.progress = [](const std::string& line) { std::fprintf(stderr, "run: %s\n", line.c_str()); };
+  std::fprintf(stderr, "run: profile %s (%zu stages) -> %s\n", profile.path.c_str(), profile.stages.size(), options.run_dir.c_str());
+  const tables::RunResult result = tables::RunProfile(profile, options);
+  if (result.exit_code != 0) {
+    std::fprintf(stderr, "rfb: stage `%s` %s; its command said:\n%s\n", result.failed_stage.c_str(),
+                 result.exit_code == 130 ? "was interrupted (run again to resume)" : "failed", result.failure.c_str());
+    SetExitCode(result.exit_code);
+    return;
+  }
+  int reused = 0;
+  for (const tables::StageOutcome& stage : result.stages) reused += stage.reused;
+  std::printf("run %s: %zu stages (%d ran, %d reused) -> %s/run.md\n", profile.name.c_str(), result.stages.size(),
+              static_cast<int>(result.stages.size()) - reused, reused, options.run_dir.c_str());
+}
+
+void AddRunCommands(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* run = app.add_subcommand("run", "run a profile's stages in a run directory, reusing what has not changed");
+  run->add_option("profile", args->profile, "profile file (TOML; data/profiles/)")->capture_default_str();
+  run->add_option("--out", args->out, "run directory (default runs/<profile name>)");
+  run->add_option("--stages", args->stages, "only these stages (and what they use)")->delimiter(',');
+  run->add_flag("--force", args->force, "run the selected stages even when their manifests match");
+  run->callback([args] { RunRun(*args); });
+}
+
+}  // namespace
+
+const CommandRegistrar kRegisterRun("run", &AddRunCommands);
+
+}  // namespace rfb::cli
