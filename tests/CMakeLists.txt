@@ -31,6 +31,12 @@ if(RFB_BUILD_TESTS)
     rfb_test_binary(test_evaluator evaluator rfb_evaluator rfb_motion rfb_metrics)
     rfb_test_binary(test_policy policy rfb_tracker rfb_engines rfb_sim)
   endif()
+  # The CI regression check: the quick profile, run afresh, against its committed baseline.
+  if(RFB_WITH_TORCH AND RFB_WITH_MUJOCO)
+    add_test(NAME QuickProfile.MatchesItsBaseline
+             COMMAND rfb run ${PROJECT_SOURCE_DIR}/data/profiles/quick.toml --out ${CMAKE_BINARY_DIR}/runs/quick --force
+                     --baseline ${PROJECT_SOURCE_DIR}/reports/baselines/quick.json)
+  endif()
 endif()
 
 if(RFB_BUILD_FUZZ)

@@ -1,7 +1,10 @@
-// rfb run [PROFILE] [--out DIR] [--stages a,b] [--force]
+// rfb run [PROFILE] [--out DIR] [--stages a,b] [--force] [--baseline FILE]
+//     [--write-baseline FILE [--tolerance REL]]
 //   runs a profile's stages (bench/tables/run_profile.h) in a run directory (default
 //   runs/<profile name>), reusing every stage whose manifest still matches; writes run.json and
-//   run.md there. Exit code: 0, or the failed stage's (2 bad input, 1 failure, 130 interrupted).
+//   run.md there. --baseline compares the run's metrics with a committed baseline
+//   (bench/tables/regression_check.h; regression.md in the run directory). Exit code: 0; 1 a
+//   metric off its baseline; else the failed stage's (2 bad input, 1 failure, 130 interrupted).
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -9,7 +12,10 @@
 #include <vector>
 
 #include "bench/cli/commands.h"
+#include "bench/tables/regression_check.h"
 #include "bench/tables/run_profile.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
 #include "sim/util/project_file.h"
 
 namespace rfb::cli {
@@ -22,9 +28,14 @@ struct RunArgs {
   std::string out;
   std::vector<std::string> stages;
   bool force = false;
+  std::string baseline, write_baseline;
+  double tolerance = 0.05;
 };
 
 void RunRun(const RunArgs& args) {
+  if (!(args.tolerance >= 0.0)) ThrowInputError("--tolerance", 0, "expected a relative tolerance >= 0");
+  // Read the baseline before the work, so that a bad file costs nothing.
+  if (!args.baseline.empty()) tables::CheckAgainstBaseline({}, args.baseline);
   const tables::Profile profile = tables::LoadProfile(FindProjectFile(args.profile));
   tables::RunOptions options;
   options.run_dir = args.out.empty() ? "runs/" + profile.name : args.out;
@@ -45,8 +56,25 @@ void RunRun(const RunArgs& args) {
   }
   int reused = 0;
   for (const tables::StageOutcome& stage : result.stages) reused += stage.reused;
-  std::printf("run %s: %zu stages (%d ran, %d reused) -> %s/run.md\n", profile.name.c_str(), result.stages.size(),
-              static_cast<int>(result.stages.size()) - reused, reused, options.run_dir.c_str());
+  std::printf("run %s: %zu stages (%d ran, %d reused), %zu metrics -> %s/run.md\n", profile.name.c_str(), result.stages.size(),
+              static_cast<int>(result.stages.size()) - reused, reused, result.metrics.size(), options.run_dir.c_str());
+  if (!args.write_baseline.empty()) {
+    char made_with[512];
+    std::snprintf(made_with, sizeof made_with, "rfb run %s --write-baseline FILE --tolerance %g (then tolerances set by hand where noted)",
+                  args.profile.c_str(), args.tolerance);
+    tables::WriteBaseline(args.write_baseline, profile.name, made_with, result.metrics, args.tolerance, 1e-9);
+    std::printf("baseline of %zu metrics (tolerance %g relative) -> %s\n", result.metrics.size(), args.tolerance, args.write_baseline.c_str());
+  }
+  if (!args.baseline.empty()) {
+    const std::vector<tables::MetricCheck> checks = tables::CheckAgainstBaseline(result.metrics, args.baseline);
+    const std::string table = tables::MetricChecksMarkdown(checks);
+    WriteFileAtomically(options.run_dir + "/regression.md", "# Regression check against " + args.baseline + "\n\n" + table);
+    std::printf("%s", table.c_str());
+    int failed = 0;
+    for (const tables::MetricCheck& check : checks) failed += !check.pass;
+    std::printf("regression: %zu metrics, %d off their baseline -> %s\n", checks.size(), failed, failed ? "FAIL" : "PASS");
+    if (failed) SetExitCode(1);
+  }
 }
 
 void AddRunCommands(CLI::App& app) {
@@ -56,6 +84,9 @@ void AddRunCommands(CLI::App& app) {
   run->add_option("--out", args->out, "run directory (default runs/<profile name>)");
   run->add_option("--stages", args->stages, "only these stages (and what they use)")->delimiter(',');
   run->add_flag("--force", args->force, "run the selected stages even when their manifests match");
+  run->add_option("--baseline", args->baseline, "compare the run's metrics with this baseline (exit 1 when one is off)");
+  run->add_option("--write-baseline", args->write_baseline, "write the run's metrics as a baseline to this file");
+  run->add_option("--tolerance", args->tolerance, "relative tolerance of --write-baseline")->capture_default_str();
   run->callback([args] { RunRun(*args); });
 }
 

@@ -120,6 +120,33 @@ bool ManifestMatches(const std::string& dir, const std::string& key, double* sec
   return true;
 }
 
+// The stage's metrics: each a number (or bool) at a JSON pointer in one of its files.
+void CollectMetrics(const Profile& profile, const ProfileStage& spec, const std::string& dir, std::map<std::string, double>& metrics) {
+  for (const auto& [name, where] : spec.metrics) {
+    const size_t hash = where.find('#');
+    const std::string file = dir + "/" + where.substr(0, hash);
+    auto fail = [&](const std::string& what) {
+      ThrowInputError(profile.path, spec.line, "stage `" + spec.name + "` metric `" + name + "`: " + what);
+    };
+    if (!fs::is_regular_file(file)) fail(file + " does not exist");
+    nlohmann::json json;
+    try {
+      json = nlohmann::json::parse(ReadFileToString(file));
+    } catch (const nlohmann::json::exception& e) {
+      fail(file + " is not JSON (" + e.what() + ")");
+    }
+    nlohmann::json value;
+    try {
+      value = json.at(nlohmann::json::json_pointer(where.substr(hash + 1)));
+    } catch (const nlohmann::json::exception&) {
+      fail(file + " has nothing at " + where.substr(hash + 1));
+    }
+    if (value.is_boolean()) metrics[spec.name + "." + name] = value.get<bool>() ? 1.0 : 0.0;
+    else if (value.is_number()) metrics[spec.name + "." + name] = value.get<double>();
+    else fail(file + ": expected a number at " + where.substr(hash + 1) + ", found " + value.dump());
+  }
+}
+
 std::string UtcNow() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -212,6 +239,12 @@ std::string JoinCommand(const std::string& executable, const std::vector<std::st
   return line;
 }
 
+std::string FormatValue(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
 void WriteRunReport(const Profile& profile, const RunOptions& options, const RunResult& result) {
   nlohmann::json stages = nlohmann::json::array();
   std::ostringstream md;
@@ -222,6 +255,10 @@ void WriteRunReport(const Profile& profile, const RunOptions& options, const Run
     md << "| " << stage.name << " | " << (stage.reused ? "reused" : "ran") << " | " << std::fixed;
     md.precision(1);
     md << stage.seconds << " | `" << stage.key << "` |\n";
+  }
+  if (!result.metrics.empty()) {
+    md << "\n| metric | value |\n|---|---:|\n";
+    for (const auto& [name, value] : result.metrics) md << "| " << name << " | " << FormatValue(value) << " |\n";
   }
   for (const StageOutcome& outcome : result.stages) {
     for (const ProfileStage& spec : profile.stages) {
@@ -240,7 +277,9 @@ void WriteRunReport(const Profile& profile, const RunOptions& options, const Run
     }
   }
   WriteFileAtomically(options.run_dir + "/run.json",
-                      nlohmann::json{{"profile", profile.path}, {"name", profile.name}, {"stages", stages}}.dump(2) + "\n");
+                      nlohmann::json{{"profile", profile.path}, {"name", profile.name}, {"stages", stages}, {"metrics", result.metrics}}
+                              .dump(2) +
+                          "\n");
   WriteFileAtomically(options.run_dir + "/run.md", md.str());
 }
 
@@ -274,9 +313,9 @@ Profile LoadProfile(const std::string& path) {
     ProfileStage stage;
     stage.line = line;
     for (const auto& [key, value] : *table) {
-      if (key != "name" && key != "command" && key != "report") {
+      if (key != "name" && key != "command" && key != "report" && key != "metrics") {
         ThrowInputError(path, static_cast<int>(value.source().begin.line),
-                        "unknown stage key `" + std::string(key.str()) + "` (expected name, command, report)");
+                        "unknown stage key `" + std::string(key.str()) + "` (expected name, command, report, metrics)");
       }
     }
     const auto stage_name = (*table)["name"].value<std::string>();
@@ -286,6 +325,20 @@ Profile LoadProfile(const std::string& path) {
     stage.command = StringArray(table->get("command"), path, line, "command");
     if (stage.command.empty()) ThrowInputError(path, line, "stage `" + stage.name + "`: expected a non-empty `command` array");
     stage.report = StringArray(table->get("report"), path, line, "report");
+    if (const toml::node* metrics = table->get("metrics")) {
+      const toml::table* entries = metrics->as_table();
+      if (!entries) ThrowInputError(path, static_cast<int>(metrics->source().begin.line), "`metrics`: expected a table of name = \"FILE#/pointer\"");
+      for (const auto& [metric, where] : *entries) {
+        const int metric_line = static_cast<int>(where.source().begin.line);
+        const auto text = where.value<std::string>();
+        const size_t hash = text ? text->find('#') : std::string::npos;
+        if (!ValidName(std::string(metric.str())) || hash == std::string::npos || hash == 0 || hash + 1 >= text->size() ||
+            (*text)[hash + 1] != '/') {
+          ThrowInputError(path, metric_line, "metric `" + std::string(metric.str()) + "`: expected \"FILE#/json/pointer\" (e.g. \"out/summary.json#/min_pelvis_height\")");
+        }
+        stage.metrics.emplace_back(std::string(metric.str()), *text);
+      }
+    }
     for (const std::string& arg : stage.command) {
       const bool closed = ScanTokens(
           arg, [](const std::string&) {},
@@ -372,6 +425,7 @@ RunResult RunProfile(const Profile& profile, const RunOptions& options) {
     if (!options.force && ManifestMatches(stage.dir, stage.key, &seconds)) {
       progress(prefix + ": reused (manifest matches)");
       result.stages.push_back({spec.name, true, seconds, stage.key});
+      CollectMetrics(profile, spec, stage.dir, result.metrics);
       continue;
     }
     // An interrupted attempt of the same key resumes in place (the commands resume from their own
@@ -419,6 +473,7 @@ RunResult RunProfile(const Profile& profile, const RunOptions& options) {
     std::snprintf(took, sizeof took, "%.1f s", seconds);
     progress(prefix + ": done in " + took);
     result.stages.push_back({spec.name, false, seconds, stage.key});
+    CollectMetrics(profile, spec, stage.dir, result.metrics);
   }
   WriteRunReport(profile, options, result);
   return result;

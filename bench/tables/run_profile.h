@@ -8,6 +8,9 @@
 //   name = "corpus"                       # letters, digits, '-' and '_'; unique
 //   command = ["corpus", "make", "--clips", "400", "--out", "{out}"]
 //   report = ["stdout.txt"]               # optional: files of the stage put into run.md
+//   metrics = { top3 = "out/ground_truth.json#/rows/0/r_precision/top3/mean" }
+//                                         # optional: numbers (JSON pointer into a JSON file of the
+//                                         # stage; bools count 0/1) collected as "<stage>.<name>"
 // Tokens in `command`:
 //   {out}            the stage's output, <run>/<stage>/out: a directory or a file, as the command
 //                    makes it (not created beforehand)
@@ -25,6 +28,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -34,6 +38,7 @@ struct ProfileStage {
   std::string name;
   std::vector<std::string> command;  // arguments after the executable, tokens unexpanded
   std::vector<std::string> report;
+  std::vector<std::pair<std::string, std::string>> metrics;  // name -> "FILE#/json/pointer"
   std::vector<std::string> needs;    // stages named by {stage:NAME}, in order of appearance
   std::vector<std::string> project_files;  // PATHs of {project:PATH}, as written
   int line = 0;                      // of the [[stage]] table in the profile
@@ -66,13 +71,15 @@ struct StageOutcome {
 
 struct RunResult {
   std::vector<StageOutcome> stages;
+  std::map<std::string, double> metrics;  // "<stage>.<name>" -> value, of the stages that ran or were reused
   int exit_code = 0;       // 0, or the failed stage's exit code (130 when interrupted)
   std::string failed_stage;
   std::string failure;     // the end of the failed command's stderr
 };
 
 // Runs (or reuses) the stages in order and writes <run>/run.json and <run>/run.md (the stage
-// table and each stage's report files) when all succeed.
+// table, the metrics and each stage's report files) when all succeed. A metric whose file or
+// number is missing is an InputError naming the profile line.
 RunResult RunProfile(const Profile& profile, const RunOptions& options);
 
 }  // namespace rfb::tables

@@ -56,6 +56,8 @@ TEST(RunProfile, RunsOnceThenReusesAndRerunsWhatAChangeAffects) {
 [[stage]]
 name = "corpus"
 command = ["corpus", "make", "--clips", "12", "--seed", "3", "--out", "{out}"]
+[stage.metrics]
+clips = "out/corpus.json#/clips"
 [[stage]]
 name = "check"
 command = ["motion", "check", "{stage:corpus}"]
@@ -78,7 +80,10 @@ command = ["model", "info", "{project:)" + model + R"(}"]
   EXPECT_EQ(manifest["needs"]["corpus"], first.stages[0].key);
   EXPECT_TRUE(manifest["outputs"].contains("stdout.txt"));
 
-  EXPECT_EQ(Reused(RunProfile(profile, Options(run))), (std::vector<bool>{true, true, true}));
+  EXPECT_EQ(first.metrics.at("corpus.clips"), 12.0);
+  const RunResult again = RunProfile(profile, Options(run));
+  EXPECT_EQ(Reused(again), (std::vector<bool>{true, true, true}));
+  EXPECT_EQ(again.metrics, first.metrics);  // read back from the reused outputs
 
   // A touched output of the corpus reruns it; the check's key depends on the corpus key only,
   // which is the same, so the check is reused.
@@ -136,6 +141,9 @@ TEST(RunProfile, BadProfilesNameTheLineAndWhatWasExpected) {
   EXPECT_NE(ProfileError("name = \"x\"\n[[stage]]\nname = \"a\"\ncommand = []\n").find("non-empty `command`"), std::string::npos);
   EXPECT_NE(ProfileError("name = \"x\"\n[[stage]]\nname = \"a\"\ncommand = [1]\n").find(":4: `command`: expected strings only"), std::string::npos);
   EXPECT_NE(ProfileError("name = \"x\"\n").find("expected at least one [[stage]]"), std::string::npos);
+  EXPECT_NE(ProfileError("name = \"x\"\n[[stage]]\nname = \"a\"\ncommand = [\"m\"]\n[stage.metrics]\ntop3 = \"out.json\"\n")
+                .find(":6: metric `top3`: expected \"FILE#/json/pointer\""),
+            std::string::npos);
   EXPECT_NE(ProfileError("name = \"x\"\n[[stage]\n").find(":2: not valid TOML"), std::string::npos);
   EXPECT_EQ(ProfileError("name = \"x\"\n[[stage]]\nname = \"a\"\ncommand = [\"m\", \"--out\", \"{out}\"]\n"), "");
 }
