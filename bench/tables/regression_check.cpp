@@ -31,7 +31,9 @@ std::vector<MetricCheck> CheckAgainstBaseline(const std::map<std::string, double
     ThrowInputError(baseline_path, 0, "expected an object with a non-empty \"metrics\" object");
   }
   std::vector<MetricCheck> checks;
-  for (const auto& [name, entry] : baseline["metrics"].items()) {
+  for (const auto& item : baseline["metrics"].items()) {
+    const std::string name = item.key();
+    const nlohmann::json& entry = item.value();
     const auto number = [&](const char* field) {
       if (!entry.is_object() || !entry.contains(field) || !entry[field].is_number()) {
         ThrowInputError(baseline_path, 0, "metrics." + name + ": expected {\"value\": number, \"tolerance\": number >= 0}");

@@ -122,7 +122,9 @@ bool ManifestMatches(const std::string& dir, const std::string& key, double* sec
 
 // The stage's metrics: each a number (or bool) at a JSON pointer in one of its files.
 void CollectMetrics(const Profile& profile, const ProfileStage& spec, const std::string& dir, std::map<std::string, double>& metrics) {
-  for (const auto& [name, where] : spec.metrics) {
+  for (const auto& metric : spec.metrics) {
+    const std::string& name = metric.first;
+    const std::string& where = metric.second;
     const size_t hash = where.find('#');
     const std::string file = dir + "/" + where.substr(0, hash);
     auto fail = [&](const std::string& what) {
@@ -285,8 +287,9 @@ void WriteRunReport(const Profile& profile, const RunOptions& options, const Run
 
 }  // namespace
 
-Profile LoadProfile(const std::string& path) {
-  const std::string text = ReadFileToString(path);
+Profile LoadProfile(const std::string& path) { return ParseProfile(ReadFileToString(path), path); }
+
+Profile ParseProfile(const std::string& text, const std::string& path) {
   toml::table root;
   try {
     root = toml::parse(text, path);

@@ -52,6 +52,8 @@ struct Profile {
 
 // Parses and checks a profile; InputError naming file:line and what was expected.
 Profile LoadProfile(const std::string& path);
+// The same from text already read; `path` names it in errors.
+Profile ParseProfile(const std::string& text, const std::string& path);
 
 struct RunOptions {
   std::string run_dir;                // e.g. runs/quick
