@@ -47,6 +47,7 @@ void RunRun(const RunArgs& args) {
   options.force = args.force;
   options.progress = [](const std::string& line) { std::fprintf(stderr, "run: %s\n", line.c_str()); };
   std::fprintf(stderr, "run: profile %s (%zu stages) -> %s\n", profile.path.c_str(), profile.stages.size(), options.run_dir.c_str());
+  fs::remove(options.run_dir + "/regression.md");  // describes this run only
   const tables::RunResult result = tables::RunProfile(profile, options);
   if (result.exit_code != 0) {
     std::fprintf(stderr, "rfb: stage `%s` %s; its command said:\n%s\n", result.failed_stage.c_str(),

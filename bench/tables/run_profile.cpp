@@ -73,7 +73,6 @@ std::vector<std::string> StringArray(const toml::node* node, const std::string& 
 }
 
 struct Stage {
-  const ProfileStage* spec;
   std::string dir;  // <run>/<name>
   std::string key;
 };
@@ -392,6 +391,9 @@ RunResult RunProfile(const Profile& profile, const RunOptions& options) {
   std::uint64_t tool_hash = kFnvOffset;
   for (const std::string& file : options.tool_files) tool_hash = Fnv1a(HashText(HashFile(file)), tool_hash);
   fs::create_directories(options.run_dir);
+  // The run's report describes this run only: no stale one stays beside a failed run.
+  fs::remove(options.run_dir + "/run.json");
+  fs::remove(options.run_dir + "/run.md");
 
   RunResult result;
   std::map<std::string, std::string> keys, stage_dirs;
@@ -400,7 +402,7 @@ RunResult RunProfile(const Profile& profile, const RunOptions& options) {
   for (const ProfileStage& spec : profile.stages) {
     if (!selected.count(spec.name)) continue;
     ++index;
-    Stage stage{&spec, options.run_dir + "/" + spec.name, ""};
+    Stage stage{options.run_dir + "/" + spec.name, ""};
     stage_dirs[spec.name] = stage.dir;
 
     // The key: command as written, the tools, project inputs' contents, used stages' keys.
