@@ -14,7 +14,7 @@ endif()
 if(RFB_WITH_TORCH)
   file(GLOB cli_torch_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/torch/*.cpp)
   add_executable(rfb-learn ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp ${cli_torch_sources})
-  target_link_libraries(rfb-learn PRIVATE rfb_evaluator rfb_tracker rfb_engines rfb_sim rfb_motion rfb_metrics rfb_tables
+  target_link_libraries(rfb-learn PRIVATE rfb_evaluator rfb_tracker rfb_generator rfb_engines rfb_sim rfb_motion rfb_metrics rfb_tables
                         CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt rfb_warnings)
   target_compile_definitions(rfb-learn PRIVATE RFB_LEARN=1)
   if(RFB_WITH_MUJOCO)

@@ -5,4 +5,5 @@ if(RFB_WITH_TORCH)
   # The learned parts; their headers expose plain types, only their .cpp files include torch.
   rfb_library(rfb_evaluator DIRS evaluator DEPS rfb_motion rfb_metrics rfb_tables ${TORCH_LIBRARIES})
   rfb_library(rfb_tracker DIRS tracker DEPS rfb_engines rfb_motion ${TORCH_LIBRARIES})
+  rfb_library(rfb_generator DIRS generator DEPS rfb_motion ${TORCH_LIBRARIES})
 endif()

@@ -30,6 +30,7 @@ if(RFB_BUILD_TESTS)
   if(RFB_WITH_TORCH)  # the learned parts: one binary each, since every torch translation unit is slow
     rfb_test_binary(test_evaluator evaluator rfb_evaluator rfb_motion rfb_metrics)
     rfb_test_binary(test_policy policy rfb_tracker rfb_engines rfb_sim)
+    rfb_test_binary(test_generator generator rfb_generator rfb_motion)
   endif()
   # The CI regression check: the quick profile, run afresh, against its committed baseline.
   if(RFB_WITH_TORCH AND RFB_WITH_MUJOCO)

@@ -1,0 +1,195 @@
+// rfb generator train-vae --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
+//     [--weight-decay X] [--window W] [--joint-weight X] [--kl-weight X] [--threads T]
+//     [--model-dim N --layers N --heads N --ff-dim N --latent-dim N --dropout X | --paper-sizes]
+//     [--no-resume]
+//   trains the motion VAE (methods/generator/motion_vae.h) on DIR's train split; progress on
+//   stderr; Ctrl-C (SIGINT/SIGTERM) saves CKPT.state, exit 130, and the same command resumes.
+// rfb generator reconstruct --vae CKPT --dataset DIR [--split test] --out OUT [--overwrite]
+//     [--threads T]
+//   encodes and decodes every clip of the split (latent means) and writes, in HumanML3D layout,
+//   OUT/new_joint_vecs/<id>.npy (reconstructed features, float32), OUT/new_joints/<id>.npy
+//   (joints recovered from them), OUT/texts/<id>.txt (the clip's first caption line), all at
+//   once (a staging directory renamed into place); prints the reconstruction MPJPE (mm) against
+//   the dataset's joints. OUT can be scored with `rfb eval gen --dataset DIR --motions OUT`.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <unistd.h>
+
+#include "bench/cli/commands.h"
+#include "methods/generator/motion_vae.h"
+#include "methods/motion/dataset.h"
+#include "methods/motion/npy.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+
+namespace rfb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop.store(true); }
+
+struct TrainVaeArgs {
+  std::string dataset, out;
+  generator::VaeConfig config;
+  generator::VaeTrainOptions options;
+  bool paper_sizes = false, no_resume = false;
+};
+
+void RunTrainVae(TrainVaeArgs& args) {
+  if (args.options.epochs < 1) ThrowInputError("--epochs", 0, "expected at least 1 epoch");
+  if (!(args.options.learning_rate > 0.0)) ThrowInputError("--lr", 0, "expected a positive learning rate");
+  if (args.paper_sizes) args.config = generator::VaeConfig::Paper();
+  motion::LoadOptions load;
+  load.joints = false;
+  load.captions = false;
+  std::fprintf(stderr, "generator: loading %s\n", args.dataset.c_str());
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  args.options.resume = !args.no_resume;
+  args.options.stop = &g_stop;
+  // The ETA uses the rate since this run's first report, so that a resumed run estimates well.
+  args.options.progress = [first_done = -1.0, first_seconds = 0.0](int epoch, int epochs, int batch, int batches, double loss,
+                                                                  double seconds) mutable {
+    const double done = (epoch - 1) + static_cast<double>(batch) / batches;
+    if (first_done < 0) first_done = done, first_seconds = seconds;
+    const double rate = seconds > first_seconds ? (done - first_done) / (seconds - first_seconds) : 0.0;  // epochs/s
+    std::fprintf(stderr, "generator train-vae: epoch %d/%d batch %d/%d loss %.5f  %.1f s, ETA %.0f s\n", epoch, epochs, batch,
+                 batches, loss, seconds, rate > 0 ? (epochs - done) / rate : 0.0);
+  };
+  std::fprintf(stderr, "generator train-vae: %s, window %d, batch %d, AdamW lr %g\n", args.config.Text().c_str(), args.options.window,
+               args.options.batch_size, args.options.learning_rate);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  const generator::VaeTrainSummary summary = generator::MotionVae::Train(dataset, args.config, args.options, args.out);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (summary.resumed_epoch >= 0) std::printf("resumed at epoch %d batch %d\n", summary.resumed_epoch + 1, summary.resumed_batch);
+  if (summary.stopped) {
+    std::printf("interrupted after %d epochs: state saved to %s.state; run the same command to resume\n", summary.epochs_done,
+                args.out.c_str());
+    SetExitCode(130);
+    return;
+  }
+  std::printf("motion VAE trained: %d epochs on %d clips (%d outside 40..199 frames skipped) in %.1f s, last epoch loss %.5f -> %s\n",
+              summary.epochs_done, summary.clips, summary.skipped_clips, summary.seconds, summary.last_epoch_loss, args.out.c_str());
+}
+
+struct ReconstructArgs {
+  std::string vae, dataset, split = "test", out;
+  bool overwrite = false;
+  int threads = 1;
+};
+
+void RunReconstruct(const ReconstructArgs& args) {
+  generator::MotionVae::SetThreads(args.threads);
+  const generator::MotionVae vae = generator::MotionVae::Load(args.vae);
+  std::fprintf(stderr, "generator: %s\n", vae.Describe().c_str());
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset);
+  const auto split = dataset.splits.find(args.split);
+  if (split == dataset.splits.end() || split->second.empty()) {
+    ThrowInputError(args.dataset + "/" + args.split + ".txt", 0, "expected a non-empty split '" + args.split + "'");
+  }
+  if (dataset.skeleton && vae.feature_dim() != dataset.skeleton->FeatureDim()) {
+    ThrowInputError(args.vae, 0, "the VAE was trained on " + std::to_string(vae.feature_dim()) + "-d features, the dataset has " +
+                                     std::to_string(dataset.skeleton->FeatureDim()));
+  }
+  if (fs::exists(args.out) && !args.overwrite) ThrowInputError(args.out, 0, "output directory exists (pass --overwrite to replace it)");
+  const fs::path stage = fs::path(args.out).string() + ".stage." + std::to_string(::getpid());
+  fs::remove_all(stage);
+  for (const char* sub : {"new_joint_vecs", "new_joints", "texts"}) fs::create_directories(stage / sub);
+
+  double error_sum = 0.0;
+  std::int64_t error_count = 0, frames = 0;
+  const auto start = std::chrono::steady_clock::now();
+  const int total = static_cast<int>(split->second.size());
+  int done = 0, last_tenth = -1;
+  for (const std::string& id : split->second) {
+    const motion::MotionClip* clip = dataset.Find(id);
+    if (!clip || clip->features.rows() == 0) ThrowInputError(args.dataset + "/new_joint_vecs/" + id + ".npy", 0, "split clip without features");
+    if (clip->features.rows() < generator::kFramesPerLatent) {
+      ThrowInputError(args.dataset + "/new_joint_vecs/" + id + ".npy", 0, "expected at least 4 frames");
+    }
+    const motion::Features reconstructed = vae.Reconstruct(clip->features);
+    const motion::JointPositions joints = motion::JointsFromFeatures(reconstructed, id);
+    const int rows = static_cast<int>(reconstructed.rows());
+    if (clip->joints.rows() >= rows) {
+      const int num_joints = static_cast<int>(joints.cols()) / 3;
+      for (int t = 0; t < rows; ++t) {
+        for (int j = 0; j < num_joints; ++j) error_sum += (joints.row(t).segment<3>(3 * j) - clip->joints.row(t).segment<3>(3 * j)).norm();
+      }
+      error_count += static_cast<std::int64_t>(rows) * num_joints;
+    }
+    frames += rows;
+    const int num_joints = static_cast<int>(joints.cols()) / 3;
+    motion::WriteNpy((stage / "new_joint_vecs" / (id + ".npy")).string(), motion::NpyFromMatrix(reconstructed, motion::NpyDType::kFloat32));
+    motion::WriteNpy((stage / "new_joints" / (id + ".npy")).string(),
+                     motion::NpyFromMatrix(joints, motion::NpyDType::kFloat32, {rows, num_joints, 3}));
+    if (!clip->captions.empty()) WriteFileAtomically((stage / "texts" / (id + ".txt")).string(), motion::FormatCaptionLine(clip->captions.front()) + "\n");
+    ++done;
+    const int tenth = done * 10 / total;
+    if (tenth != last_tenth) {
+      last_tenth = tenth;
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double rate = seconds > 0 ? done / seconds : 0.0;
+      std::fprintf(stderr, "generator reconstruct: %d/%d clips (%.0f clips/s, ETA %.0f s)\n", done, total, rate,
+                   rate > 0 ? (total - done) / rate : 0.0);
+    }
+  }
+  if (args.overwrite) fs::remove_all(args.out);
+  fs::rename(stage, args.out);
+  if (error_count > 0) {
+    std::printf("reconstruction MPJPE %.2f mm over %lld frames of %d clips (%s split) -> %s\n", 1000.0 * error_sum / static_cast<double>(error_count),
+                static_cast<long long>(frames), total, args.split.c_str(), args.out.c_str());
+  } else {
+    std::printf("reconstructed %d clips (%s split; no dataset joints to compare) -> %s\n", total, args.split.c_str(), args.out.c_str());
+  }
+}
+
+void AddGeneratorCommands(CLI::App& app) {
+  auto* group = app.add_subcommand("generator", LearnedCommandDescription("generator"));
+  group->require_subcommand(1);
+
+  auto train_args = std::make_shared<TrainVaeArgs>();
+  auto* train = group->add_subcommand("train-vae", "train the motion VAE on a dataset's train split");
+  train->add_option("--dataset", train_args->dataset, "HumanML3D-layout dataset directory")->required();
+  train->add_option("--out", train_args->out, "checkpoint to write (its running state: <out>.state)")->required();
+  train->add_option("--epochs", train_args->options.epochs, "epochs")->capture_default_str();
+  train->add_option("--seed", train_args->options.seed, "seed (same seed and threads 1 -> identical weights)")->capture_default_str();
+  train->add_option("--batch", train_args->options.batch_size, "batch size (clips)")->capture_default_str();
+  train->add_option("--lr", train_args->options.learning_rate, "AdamW learning rate (MLD: 1e-4)")->capture_default_str();
+  train->add_option("--weight-decay", train_args->options.weight_decay, "AdamW weight decay")->capture_default_str();
+  train->add_option("--window", train_args->options.window, "frames per training crop (a multiple of 4)")->capture_default_str();
+  train->add_option("--joint-weight", train_args->options.joint_weight, "weight of the joint-position loss")->capture_default_str();
+  train->add_option("--kl-weight", train_args->options.kl_weight, "weight of the KL term")->capture_default_str();
+  train->add_option("--threads", train_args->options.threads, "torch threads (1 = bit-identical)")->capture_default_str();
+  train->add_option("--model-dim", train_args->config.model_dim, "transformer width d")->capture_default_str();
+  train->add_option("--layers", train_args->config.layers, "transformer layers per stack")->capture_default_str();
+  train->add_option("--heads", train_args->config.heads, "attention heads")->capture_default_str();
+  train->add_option("--ff-dim", train_args->config.ff_dim, "feed-forward width")->capture_default_str();
+  train->add_option("--latent-dim", train_args->config.latent_dim, "latent size per 4 frames")->capture_default_str();
+  train->add_option("--dropout", train_args->config.dropout, "dropout in the transformer layers")->capture_default_str();
+  train->add_flag("--paper-sizes", train_args->paper_sizes, "MLD-like sizes: d 256, 9 layers, ff 1024");
+  train->add_flag("--no-resume", train_args->no_resume, "ignore an existing <out>.state");
+  train->callback([train_args] { RunTrainVae(*train_args); });
+
+  auto rec_args = std::make_shared<ReconstructArgs>();
+  auto* rec = group->add_subcommand("reconstruct", "encode and decode a split; write it in HumanML3D layout; print the MPJPE");
+  rec->add_option("--vae", rec_args->vae, "motion VAE checkpoint (train-vae)")->required();
+  rec->add_option("--dataset", rec_args->dataset, "HumanML3D-layout dataset directory")->required();
+  rec->add_option("--split", rec_args->split, "split to reconstruct")->capture_default_str();
+  rec->add_option("--out", rec_args->out, "output directory (must not exist unless --overwrite)")->required();
+  rec->add_flag("--overwrite", rec_args->overwrite, "replace an existing output directory");
+  rec->add_option("--threads", rec_args->threads, "torch threads")->capture_default_str();
+  rec->callback([rec_args] { RunReconstruct(*rec_args); });
+}
+
+}  // namespace
+
+const CommandRegistrar kRegisterGenerator("generator", &AddGeneratorCommands);
+
+}  // namespace rfb::cli
