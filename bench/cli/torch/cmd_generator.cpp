@@ -10,7 +10,9 @@
 //   OUT/new_joint_vecs/<id>.npy (reconstructed features, float32), OUT/new_joints/<id>.npy
 //   (joints recovered from them), OUT/texts/<id>.txt (the clip's first caption line), all at
 //   once (a staging directory renamed into place); prints the reconstruction MPJPE (mm) against
-//   the dataset's joints. OUT can be scored with `rfb eval gen --dataset DIR --motions OUT`.
+//   the dataset's joints over every frame and joint of the split, both of the global joints (the
+//   root trajectory integrated from the reconstructed velocities, drift included) and of the
+//   joints relative to the root joint. OUT can be scored with `rfb eval gen --dataset DIR --motions OUT`.
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -75,6 +77,11 @@ void RunTrainVae(TrainVaeArgs& args) {
     SetExitCode(130);
     return;
   }
+  if (summary.resumed_epoch >= args.options.epochs) {
+    std::printf("nothing left to train: the state has %d epochs (pass a larger --epochs to train on) -> %s\n", summary.resumed_epoch,
+                args.out.c_str());
+    return;
+  }
   std::printf("motion VAE trained: %d epochs on %d clips (%d outside 40..199 frames skipped) in %.1f s, last epoch loss %.5f -> %s\n",
               summary.epochs_done, summary.clips, summary.skipped_clips, summary.seconds, summary.last_epoch_loss, args.out.c_str());
 }
@@ -103,7 +110,7 @@ void RunReconstruct(const ReconstructArgs& args) {
   fs::remove_all(stage);
   for (const char* sub : {"new_joint_vecs", "new_joints", "texts"}) fs::create_directories(stage / sub);
 
-  double error_sum = 0.0;
+  double error_sum = 0.0, aligned_sum = 0.0;  // global joints; joints relative to the root joint
   std::int64_t error_count = 0, frames = 0;
   const auto start = std::chrono::steady_clock::now();
   const int total = static_cast<int>(split->second.size());
@@ -120,7 +127,11 @@ void RunReconstruct(const ReconstructArgs& args) {
     if (clip->joints.rows() >= rows) {
       const int num_joints = static_cast<int>(joints.cols()) / 3;
       for (int t = 0; t < rows; ++t) {
-        for (int j = 0; j < num_joints; ++j) error_sum += (joints.row(t).segment<3>(3 * j) - clip->joints.row(t).segment<3>(3 * j)).norm();
+        const Eigen::RowVector3d root = joints.row(t).segment<3>(0), real_root = clip->joints.row(t).segment<3>(0);
+        for (int j = 0; j < num_joints; ++j) {
+          error_sum += (joints.row(t).segment<3>(3 * j) - clip->joints.row(t).segment<3>(3 * j)).norm();
+          aligned_sum += ((joints.row(t).segment<3>(3 * j) - root) - (clip->joints.row(t).segment<3>(3 * j) - real_root)).norm();
+        }
       }
       error_count += static_cast<std::int64_t>(rows) * num_joints;
     }
@@ -143,7 +154,8 @@ void RunReconstruct(const ReconstructArgs& args) {
   if (args.overwrite) fs::remove_all(args.out);
   fs::rename(stage, args.out);
   if (error_count > 0) {
-    std::printf("reconstruction MPJPE %.2f mm over %lld frames of %d clips (%s split) -> %s\n", 1000.0 * error_sum / static_cast<double>(error_count),
+    std::printf("reconstruction MPJPE %.2f mm (root-relative %.2f mm) over %lld frames of %d clips (%s split) -> %s\n",
+                1000.0 * error_sum / static_cast<double>(error_count), 1000.0 * aligned_sum / static_cast<double>(error_count),
                 static_cast<long long>(frames), total, args.split.c_str(), args.out.c_str());
   } else {
     std::printf("reconstructed %d clips (%s split; no dataset joints to compare) -> %s\n", total, args.split.c_str(), args.out.c_str());
