@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "sim/util/random.h"
+
 namespace rfb::metrics {
 namespace {
 
@@ -19,13 +21,6 @@ std::string Shape(const Embeddings& m) { return std::to_string(m.rows()) + " x "
 // NaN distances would compare false and be counted silently: reject them up front.
 void RequireFinite(const Embeddings& m, const std::string& what) {
   if (!m.allFinite()) Invalid(what + ": non-finite embedding values (" + Shape(m) + ")");
-}
-
-std::uint64_t SplitMix64(std::uint64_t z) {
-  z += 0x9E3779B97F4A7C15ULL;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
 }
 
 // tr (S1 S2)^(1/2) without the square root of a non-symmetric matrix. For any factor F with

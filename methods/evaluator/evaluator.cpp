@@ -15,22 +15,12 @@
 #include <random>
 
 #include "sim/util/error.h"
+#include "sim/util/random.h"
 
 namespace rfb::evaluator {
 namespace {
 
 constexpr std::int64_t kCheckpointFormat = 1;
-
-// SplitMix64: independent seeds for (seed, epoch, batch) so that any batch can be replayed.
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-std::uint64_t BatchSeed(std::uint64_t seed, int epoch, int batch) {
-  return Mix(Mix(Mix(seed) ^ static_cast<std::uint64_t>(epoch)) ^ static_cast<std::uint64_t>(batch + 1) * 0x51ed27ull);
-}
 
 // The step schedule's rate for 0-based `epoch`.
 double ScheduledRate(const TrainOptions& options, int epoch) {
@@ -39,13 +29,6 @@ double ScheduledRate(const TrainOptions& options, int epoch) {
     if (epoch >= drop) rate *= options.lr_drop_factor;
   }
   return rate;
-}
-// Uniform integer in [0, n) (rejection on raw draws: the same on every standard library).
-std::uint64_t Uniform(std::mt19937_64& rng, std::uint64_t n) {
-  const std::uint64_t limit = ~0ull - (~0ull % n);
-  std::uint64_t x;
-  do x = rng(); while (x >= limit);
-  return x % n;
 }
 
 torch::nn::Linear Linear(int in, int out) { return torch::nn::Linear(torch::nn::LinearOptions(in, out)); }
@@ -512,7 +495,7 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
     std::mt19937_64 order_rng(BatchSeed(options.seed, epoch, -1));
     std::vector<int> order(pairs.size());
     std::iota(order.begin(), order.end(), 0);
-    for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[Uniform(order_rng, i + 1)]);
+    for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[UniformBelow(order_rng, i + 1)]);
     if (epoch != first_epoch || first_batch == 0) loss_sum = 0.0;
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(ScheduledRate(options, epoch));
@@ -538,9 +521,9 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
         const TrainPair& p = pairs[static_cast<size_t>(order[static_cast<size_t>(b * options.batch_size + i)])];
         const int length = p.end - p.begin;
         int frames = length / kFramesPerStep * kFramesPerStep;
-        if (Uniform(rng, 3) == 0 && frames > 2 * kFramesPerStep) frames -= kFramesPerStep;
+        if (UniformBelow(rng, 3) == 0 && frames > 2 * kFramesPerStep) frames -= kFramesPerStep;
         frames = std::min(frames, kMaxMotionFrames);
-        const int offset = p.begin + static_cast<int>(Uniform(rng, static_cast<std::uint64_t>(length - frames + 1)));
+        const int offset = p.begin + static_cast<int>(UniformBelow(rng, static_cast<std::uint64_t>(length - frames + 1)));
         crops.push_back(clips[static_cast<size_t>(p.motion)].middleRows(offset, frames));
         texts.push_back(&p.text);
         clip_of.push_back(p.clip);
@@ -557,7 +540,7 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
         const auto keep = (torch::rand({words.size(0), words.size(1), 1}) >= options.word_dropout).to(torch::kFloat);
         text_batch.words = (words + torch::randn_like(words) * rms * options.word_noise) * keep;
       }
-      const int shift = 1 + static_cast<int>(Uniform(rng, static_cast<std::uint64_t>(options.batch_size - 1)));
+      const int shift = 1 + static_cast<int>(UniformBelow(rng, static_cast<std::uint64_t>(options.batch_size - 1)));
       std::vector<std::int64_t> shifted(static_cast<size_t>(options.batch_size));
       std::vector<float> negative_mask(static_cast<size_t>(options.batch_size));
       for (int i = 0; i < options.batch_size; ++i) {
