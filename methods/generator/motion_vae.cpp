@@ -14,30 +14,13 @@
 #include <vector>
 
 #include "sim/util/error.h"
+#include "sim/util/random.h"
 
 namespace rfb::generator {
 namespace {
 
 constexpr std::int64_t kCheckpointFormat = 1;
 constexpr const char* kCheckpointKind = "motion_vae";
-
-// SplitMix64: independent seeds for (seed, epoch, batch) so that any batch can be replayed.
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-std::uint64_t BatchSeed(std::uint64_t seed, int epoch, int batch) {
-  return Mix(Mix(Mix(seed) ^ static_cast<std::uint64_t>(epoch)) ^ static_cast<std::uint64_t>(batch + 1) * 0x51ed27ull);
-}
-// Uniform integer in [0, n) (rejection on raw draws: the same on every standard library).
-std::uint64_t Uniform(std::mt19937_64& rng, std::uint64_t n) {
-  const std::uint64_t limit = ~0ull - (~0ull % n);
-  std::uint64_t x;
-  do x = rng(); while (x >= limit);
-  return x % n;
-}
 
 torch::Tensor FromEigen(const Eigen::VectorXd& v) {
   torch::Tensor t = torch::empty({static_cast<std::int64_t>(v.size())}, torch::kDouble);
@@ -475,7 +458,7 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
     std::mt19937_64 order_rng(BatchSeed(options.seed, epoch, -1));
     std::vector<int> order(clips.size());
     std::iota(order.begin(), order.end(), 0);
-    for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[Uniform(order_rng, i + 1)]);
+    for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[UniformBelow(order_rng, i + 1)]);
     const bool partial = epoch == first_epoch && first_batch > 0;
     if (!partial) loss_sum = 0.0;
     for (int b = (epoch == first_epoch ? first_batch : 0); b < batches; ++b) {
@@ -496,7 +479,7 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
       for (int i = 0; i < options.batch_size; ++i) {
         const torch::Tensor& clip = clips[static_cast<size_t>(order[static_cast<size_t>(b * options.batch_size + i)])];
         const std::int64_t frames = clip.size(0), length = std::min<std::int64_t>(frames, options.window);
-        const std::int64_t offset = static_cast<std::int64_t>(Uniform(rng, static_cast<std::uint64_t>(frames - length + 1)));
+        const std::int64_t offset = static_cast<std::int64_t>(UniformBelow(rng, static_cast<std::uint64_t>(frames - length + 1)));
         crops.push_back(clip.narrow(0, offset, length));
         lengths.push_back(length);
         longest = std::max(longest, length);
