@@ -11,13 +11,12 @@
 // rfb evaluator check --evaluator CKPT --dataset DIR [--split test]
 //   the evaluator's sanity figures: Ground-Truth row, shuffled captions (chance), FID under
 //   growing feature noise, held-out paraphrases; exit 1 when one misses its bound.
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 #include <cstdio>
 #include <string>
 
 #include "bench/cli/commands.h"
+#include "bench/cli/torch/training_cli.h"
 #include "bench/tables/generation_table.h"
 #include "methods/evaluator/evaluation.h"
 #include "methods/evaluator/evaluator.h"
@@ -28,8 +27,6 @@
 namespace rfb::cli {
 namespace {
 
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop.store(true); }
 
 struct TrainArgs {
   std::string dataset, out, word_vectors;
@@ -53,21 +50,10 @@ void RunTrain(TrainArgs& args) {
   std::fprintf(stderr, "evaluator: loading %s\n", args.dataset.c_str());
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   args.options.resume = !args.no_resume;
-  args.options.stop = &g_stop;
-  // The ETA uses the rate since this run's first report, so that a resumed run estimates well.
-  args.options.progress = [first_done = -1.0, first_seconds = 0.0](int epoch, int epochs, int batch, int batches, double loss,
-                                                                  double seconds) mutable {
-    const double done = (epoch - 1) + static_cast<double>(batch) / batches;
-    if (first_done < 0) first_done = done, first_seconds = seconds;
-    const double rate = seconds > first_seconds ? (done - first_done) / (seconds - first_seconds) : 0.0;  // epochs/s
-    std::fprintf(stderr, "evaluator train: epoch %d/%d batch %d/%d loss %.4f  %.1f s, ETA %.0f s\n", epoch, epochs, batch,
-                 batches, loss, seconds, rate > 0 ? (epochs - done) / rate : 0.0);
-  };
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  args.options.progress = TrainingProgress("evaluator train");
+  StopOnSignal signals;
+  args.options.stop = signals.stop();
   const evaluator::TrainSummary summary = evaluator::Evaluator::Train(dataset, vectors, args.config, args.options, args.out);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   if (summary.resumed_epoch >= 0) {
     std::printf("resumed at epoch %d batch %d\n", summary.resumed_epoch + 1, summary.resumed_batch);
   }

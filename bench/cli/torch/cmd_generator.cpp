@@ -13,15 +13,14 @@
 //   the dataset's joints over every frame and joint of the split, both of the global joints (the
 //   root trajectory integrated from the reconstructed velocities, drift included) and of the
 //   joints relative to the root joint. OUT can be scored with `rfb eval gen --dataset DIR --motions OUT`.
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <unistd.h>
 
 #include "bench/cli/commands.h"
+#include "bench/cli/torch/training_cli.h"
 #include "methods/generator/motion_vae.h"
 #include "methods/motion/dataset.h"
 #include "methods/motion/npy.h"
@@ -33,8 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop.store(true); }
 
 struct TrainVaeArgs {
   std::string dataset, out;
@@ -53,23 +50,12 @@ void RunTrainVae(TrainVaeArgs& args) {
   std::fprintf(stderr, "generator: loading %s\n", args.dataset.c_str());
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   args.options.resume = !args.no_resume;
-  args.options.stop = &g_stop;
-  // The ETA uses the rate since this run's first report, so that a resumed run estimates well.
-  args.options.progress = [first_done = -1.0, first_seconds = 0.0](int epoch, int epochs, int batch, int batches, double loss,
-                                                                  double seconds) mutable {
-    const double done = (epoch - 1) + static_cast<double>(batch) / batches;
-    if (first_done < 0) first_done = done, first_seconds = seconds;
-    const double rate = seconds > first_seconds ? (done - first_done) / (seconds - first_seconds) : 0.0;  // epochs/s
-    std::fprintf(stderr, "generator train-vae: epoch %d/%d batch %d/%d loss %.5f  %.1f s, ETA %.0f s\n", epoch, epochs, batch,
-                 batches, loss, seconds, rate > 0 ? (epochs - done) / rate : 0.0);
-  };
+  args.options.progress = TrainingProgress("generator train-vae");
   std::fprintf(stderr, "generator train-vae: %s, window %d, batch %d, AdamW lr %g\n", args.config.Text().c_str(), args.options.window,
                args.options.batch_size, args.options.learning_rate);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  StopOnSignal signals;
+  args.options.stop = signals.stop();
   const generator::VaeTrainSummary summary = generator::MotionVae::Train(dataset, args.config, args.options, args.out);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   if (summary.resumed_epoch >= 0) std::printf("resumed at epoch %d batch %d\n", summary.resumed_epoch + 1, summary.resumed_batch);
   if (summary.stopped) {
     std::printf("interrupted after %d epochs: state saved to %s.state; run the same command to resume\n", summary.epochs_done,
