@@ -71,8 +71,7 @@ void RunRun(const RunArgs& args) {
     const std::string table = tables::MetricChecksMarkdown(checks);
     WriteFileAtomically(options.run_dir + "/regression.md", "# Regression check against " + args.baseline + "\n\n" + table);
     std::printf("%s", table.c_str());
-    int failed = 0;
-    for (const tables::MetricCheck& check : checks) failed += !check.pass;
+    const int failed = tables::CountFailed(checks);
     std::printf("regression: %zu metrics, %d off their baseline -> %s\n", checks.size(), failed, failed ? "FAIL" : "PASS");
     if (failed) SetExitCode(1);
   }

@@ -39,21 +39,22 @@ void AddRegisteredCommands(CLI::App& app) {
   for (const auto& [name, add] : Registry()) add(app);
 }
 
-const char* LearnedCommandDescription(const char* name) {
+namespace {
+const LearnedCommand* FindLearnedCommand(const char* name) {
   for (const LearnedCommand& command : kLearnedCommands) {
-    if (std::strcmp(command.name, name) == 0) return command.description;
+    if (std::strcmp(command.name, name) == 0) return &command;
   }
+  return nullptr;
+}
+}  // namespace
+
+const char* LearnedCommandDescription(const char* name) {
+  if (const LearnedCommand* command = FindLearnedCommand(name)) return command->description;
   throw std::logic_error(std::string("not a learned command: ") + name);
 }
 
 #ifndef RFB_LEARN
 namespace {
-bool IsLearnedCommand(const char* name) {
-  for (const LearnedCommand& command : kLearnedCommands) {
-    if (std::strcmp(command.name, name) == 0) return true;
-  }
-  return false;
-}
 
 // Runs rfb-learn from this executable's directory with the same arguments; returns only on failure.
 [[noreturn]] void RunLearnedCommand(char** argv) {
@@ -76,7 +77,7 @@ bool IsLearnedCommand(const char* name) {
 
 int main(int argc, char** argv) {
 #ifndef RFB_LEARN
-  if (argc > 1 && rfb::cli::IsLearnedCommand(argv[1])) rfb::cli::RunLearnedCommand(argv);
+  if (argc > 1 && rfb::cli::FindLearnedCommand(argv[1])) rfb::cli::RunLearnedCommand(argv);
 #endif
   CLI::App app{"rfb: RoboForge Bench, text-guided humanoid whole-body control benchmarks", "rfb"};
   app.require_subcommand(1);

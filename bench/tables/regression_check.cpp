@@ -56,8 +56,8 @@ std::vector<MetricCheck> CheckAgainstBaseline(const std::map<std::string, double
   return checks;
 }
 
-bool AllPass(const std::vector<MetricCheck>& checks) {
-  return std::all_of(checks.begin(), checks.end(), [](const MetricCheck& check) { return check.pass; });
+int CountFailed(const std::vector<MetricCheck>& checks) {
+  return static_cast<int>(std::count_if(checks.begin(), checks.end(), [](const MetricCheck& check) { return !check.pass; }));
 }
 
 std::string MetricChecksMarkdown(const std::vector<MetricCheck>& checks) {

@@ -24,7 +24,8 @@ struct MetricCheck {
 // baseline that is not of the form above.
 std::vector<MetricCheck> CheckAgainstBaseline(const std::map<std::string, double>& metrics, const std::string& baseline_path);
 
-bool AllPass(const std::vector<MetricCheck>& checks);
+// How many checks fail (0: the run matches its baseline).
+int CountFailed(const std::vector<MetricCheck>& checks);
 
 // | metric | baseline | tolerance | value | difference | result |
 std::string MetricChecksMarkdown(const std::vector<MetricCheck>& checks);

@@ -32,7 +32,7 @@ TEST(RegressionCheck, PassesWithinToleranceFailsOutsideAndWhenMissing) {
   EXPECT_TRUE(checks[2].pass);   // exactly 0
   EXPECT_FALSE(checks[3].present);
   EXPECT_FALSE(checks[3].pass);
-  EXPECT_FALSE(AllPass(checks));
+  EXPECT_EQ(CountFailed(checks), 2);
   const std::string md = MetricChecksMarkdown(checks);
   EXPECT_NE(md.find("| a.fid | 1 | 0.1 | 1.2 | 0.2 | FAIL |"), std::string::npos) << md;
   EXPECT_NE(md.find("| c.gone | 2 | 1 | missing | | FAIL |"), std::string::npos) << md;
@@ -43,10 +43,10 @@ TEST(RegressionCheck, WrittenBaselineOfARunPassesAgainstThatRun) {
   const std::string path = test::TempDir() + "/written.json";
   WriteBaseline(path, "p", "test", metrics, 0.05, 1e-9);
   const std::vector<MetricCheck> checks = CheckAgainstBaseline(metrics, path);
-  EXPECT_TRUE(AllPass(checks));
+  EXPECT_EQ(CountFailed(checks), 0);
   EXPECT_DOUBLE_EQ(checks[0].tolerance, 0.2);  // s.neg: 5% of 4
   EXPECT_DOUBLE_EQ(checks[2].tolerance, 1e-9);  // s.zero: the absolute floor
-  EXPECT_FALSE(AllPass(CheckAgainstBaseline({{"s.x", 2.0}, {"s.zero", 1e-6}, {"s.neg", -4.0}}, path)));
+  EXPECT_EQ(CountFailed(CheckAgainstBaseline({{"s.x", 2.0}, {"s.zero", 1e-6}, {"s.neg", -4.0}}, path)), 1);
 }
 
 TEST(RegressionCheck, BadBaselinesAreInputErrors) {
