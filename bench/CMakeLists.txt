@@ -12,9 +12,11 @@ if(RFB_WITH_MUJOCO)
   target_compile_definitions(rfb PRIVATE RFB_WITH_MUJOCO=1)
 endif()
 if(RFB_WITH_TORCH)
+  # The harnesses whose rows need the learned parts (the evaluator): rfb-learn only.
+  rfb_library(rfb_tables_torch DIRS tables/torch DEPS rfb_tables rfb_evaluator rfb_motion fmt::fmt)
   file(GLOB cli_torch_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/torch/*.cpp)
   add_executable(rfb-learn ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp ${cli_torch_sources})
-  target_link_libraries(rfb-learn PRIVATE rfb_evaluator rfb_tracker rfb_generator rfb_engines rfb_sim rfb_motion rfb_metrics rfb_tables
+  target_link_libraries(rfb-learn PRIVATE rfb_tables_torch rfb_evaluator rfb_tracker rfb_generator rfb_engines rfb_sim rfb_motion rfb_metrics rfb_tables
                         CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt rfb_warnings)
   target_compile_definitions(rfb-learn PRIVATE RFB_LEARN=1)
   if(RFB_WITH_MUJOCO)

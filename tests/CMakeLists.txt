@@ -26,12 +26,22 @@ if(RFB_BUILD_TESTS)
   endif()
   rfb_test_binary(test_motion motion rfb_motion rfb_metrics)
   rfb_test_binary(test_metrics metrics rfb_metrics rfb_tables)
+  rfb_test_binary(test_training training rfb_training rfb_util)
   rfb_test_binary(test_retarget retarget rfb_retarget rfb_sim rfb_motion rfb_metrics)
   if(RFB_WITH_TORCH)  # the learned parts: one binary each, since every torch translation unit is slow
-    rfb_test_binary(test_evaluator evaluator rfb_evaluator rfb_motion rfb_metrics)
+    rfb_test_binary(test_evaluator evaluator rfb_tables_torch rfb_evaluator rfb_motion rfb_metrics)
     rfb_test_binary(test_policy policy rfb_tracker rfb_engines rfb_sim)
     rfb_test_binary(test_generator generator rfb_generator rfb_motion)
   endif()
+  # The layer rules of DESIGN.md on every include; and the check itself, shown failing on a tree
+  # with one broken include per rule (tests/data/layers/bad).
+  add_test(NAME Layers.IncludesFollowTheRules
+           COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
+  add_test(NAME Layers.CheckCatchesEachBrokenRule
+           COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/data/layers/bad -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
+  set_tests_properties(Layers.CheckCatchesEachBrokenRule PROPERTIES PASS_REGULAR_EXPRESSION  # files in sorted order
+    "methods/motion/uses_a_table.cpp:3: .*sim/env/uses_a_method.h:3: .*tests/uses_the_cli.cpp:2: .*3 include\\(s\\) break the layer rules")
+
   # The CI regression check: the quick profile, run afresh, against its committed baseline.
   if(RFB_WITH_TORCH AND RFB_WITH_MUJOCO)
     add_test(NAME QuickProfile.MatchesItsBaseline

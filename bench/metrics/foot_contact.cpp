@@ -1,5 +1,6 @@
 #include "bench/metrics/foot_contact.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -66,20 +67,37 @@ ContactLabels ContactByHeight(const PointTrajectories& positions, const FootMode
   return SoleHeights(positions, feet).array() <= max_height_m;
 }
 
+ContactLabels ContactBySquaredStep(const PointTrajectories& positions, const std::vector<int>& points, double max_squared_step) {
+  if (positions.cols() % 3 != 0) throw std::invalid_argument("point trajectories need 3 columns per point");
+  for (int p : points)
+    if (p < 0 || 3 * p + 2 >= positions.cols())
+      throw std::invalid_argument("foot point " + std::to_string(p) + " is not in the trajectories (" + std::to_string(positions.cols() / 3) +
+                                  " points)");
+  const Eigen::Index steps = std::max<Eigen::Index>(positions.rows() - 1, 0);
+  ContactLabels labels(steps, static_cast<Eigen::Index>(points.size()));
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const int base = 3 * points[k];
+    for (Eigen::Index t = 0; t < steps; ++t)
+      labels(t, static_cast<Eigen::Index>(k)) =
+          (positions.row(t + 1).segment<3>(base) - positions.row(t).segment<3>(base)).squaredNorm() < max_squared_step;
+  }
+  return labels;
+}
+
 ContactLabels ContactByVelocity(const PointTrajectories& positions, const FootModel& feet, double fps, double max_speed_m_s) {
   CheckPoints(positions, feet);
   if (!(fps > 0)) throw std::invalid_argument("ContactByVelocity: fps must be positive");
-  ContactLabels labels(positions.rows(), feet.points.size());
+  std::vector<int> points;
+  for (const FootPoint& p : feet.points) points.push_back(p.point);
   const double max_step = max_speed_m_s / fps;
-  for (std::size_t k = 0; k < feet.points.size(); ++k) {
-    const int base = 3 * feet.points[k].point;
-    for (Eigen::Index t = 0; t < positions.rows(); ++t) {
-      const Eigen::Index from = positions.rows() < 2 ? 0 : std::min<Eigen::Index>(t, positions.rows() - 2);
-      const Eigen::Index to = std::min<Eigen::Index>(from + 1, positions.rows() - 1);
-      const double step = (positions.row(to).segment<3>(base) - positions.row(from).segment<3>(base)).norm();
-      labels(t, k) = step <= max_step;
-    }
+  const ContactLabels steps = ContactBySquaredStep(positions, points, max_step * max_step);
+  ContactLabels labels(positions.rows(), static_cast<Eigen::Index>(points.size()));
+  if (steps.rows() == 0) {
+    labels.setConstant(true);  // a single frame does not move
+    return labels;
   }
+  labels.topRows(steps.rows()) = steps;
+  labels.bottomRows(1) = steps.bottomRows(1);
   return labels;
 }
 

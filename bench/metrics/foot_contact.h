@@ -52,9 +52,16 @@ Eigen::MatrixXd HorizontalSteps(const PointTrajectories& positions, const FootMo
 // Contact when the sole is at most `max_height_m` above the floor (penetration counts as contact).
 ContactLabels ContactByHeight(const PointTrajectories& positions, const FootModel& feet, double max_height_m);
 
-// Contact when the foot point moves at most `max_speed_m_s` (3-d displacement to the next frame
-// times fps; the last frame takes the label of the step before it). HumanML3D's contact flags
-// are this with max speed sqrt(0.002) m/frame = 0.894 m/s at 20 fps.
+// HumanML3D's contact rule (its process_file's foot detection), defined once here: point p is in
+// contact at frame t when its squared 3-d displacement from frame t to t + 1 is below
+// `max_squared_step` (0.002 m^2 for HumanML3D's 20 fps joints). (frames - 1) x points, one
+// label per step. The contact flags of the HumanML3D features (methods/motion/features.cpp) and
+// ContactByVelocity below both use it.
+ContactLabels ContactBySquaredStep(const PointTrajectories& positions, const std::vector<int>& points, double max_squared_step);
+
+// Per frame: contact when the foot point moves below `max_speed_m_s` (ContactBySquaredStep with
+// (max_speed / fps)^2; the last frame takes the label of the step before it, a single frame is
+// in contact). HumanML3D's flags are this with sqrt(0.002) m/frame = 0.894 m/s at 20 fps.
 ContactLabels ContactByVelocity(const PointTrajectories& positions, const FootModel& feet, double fps, double max_speed_m_s);
 
 // Both: low and slow.

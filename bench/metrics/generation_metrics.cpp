@@ -56,12 +56,12 @@ double TraceSqrtProduct(const Eigen::MatrixXd& s1, const Eigen::MatrixXd& s2) {
   return eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt().sum();
 }
 
-// Two disjoint random index sets of `count` each from 0..n-1 (the first and second `count`
-// entries of a shuffle). Needs n >= 2 * count.
-std::pair<std::vector<int>, std::vector<int>> DisjointIndexSets(int n, int count, std::mt19937_64& rng) {
+// `count` distinct indices of 0..n-1 drawn without replacement (the first `count` of a
+// shuffle). Needs count <= n.
+std::vector<int> DrawWithoutReplacement(int n, int count, std::mt19937_64& rng) {
   std::vector<int> order = RandomPermutation(n, rng);
-  return {std::vector<int>(order.begin(), order.begin() + count),
-          std::vector<int>(order.begin() + count, order.begin() + 2 * count)};
+  order.resize(static_cast<std::size_t>(count));
+  return order;
 }
 
 double MeanPairDistance(const Embeddings& set, const std::vector<int>& first, const std::vector<int>& second) {
@@ -143,9 +143,12 @@ RPrecisionResult RPrecisionAndMMDist(const Embeddings& text, const Embeddings& m
     for (int i = 0; i < batch; ++i) {
       const double matched = d(i, i);
       matched_sum += matched;
-      int closer = 0;  // motions strictly nearer to text i than its own
-      for (int j = 0; j < batch; ++j) closer += (j != i && d(i, j) < matched) ? 1 : 0;
-      for (int k = closer; k < options.top_k; ++k) ++hits[static_cast<std::size_t>(k)];
+      // The match's rank in a stable sort of the row: motions strictly nearer, and motions at
+      // exactly the same distance that come earlier in the (shuffled) batch. A tie is no hit in
+      // the match's favour, so a set of identical motions ranks at chance.
+      int ahead = 0;
+      for (int j = 0; j < batch; ++j) ahead += (j != i && (d(i, j) < matched || (d(i, j) == matched && j < i))) ? 1 : 0;
+      for (int k = ahead; k < options.top_k; ++k) ++hits[static_cast<std::size_t>(k)];
     }
   }
   RPrecisionResult result;
@@ -196,20 +199,22 @@ double Fid(const Embeddings& a, const Embeddings& b) {
 
 double Diversity(const Embeddings& motion, std::mt19937_64& rng, const DiversityOptions& options) {
   if (options.pairs < 1) Invalid("Diversity: pairs must be at least 1, got " + std::to_string(options.pairs));
-  if (motion.rows() < 2LL * options.pairs)
-    Invalid("Diversity: two disjoint sets of " + std::to_string(options.pairs) + " need at least " +
-            std::to_string(2 * options.pairs) + " motion embeddings, got " + std::to_string(motion.rows()));
+  if (motion.rows() <= options.pairs)
+    Invalid("Diversity: two draws of " + std::to_string(options.pairs) + " need more than " + std::to_string(options.pairs) +
+            " motion embeddings, got " + std::to_string(motion.rows()));
   RequireFinite(motion, "Diversity");
-  const auto [first, second] = DisjointIndexSets(static_cast<int>(motion.rows()), options.pairs, rng);
+  const int n = static_cast<int>(motion.rows());
+  const std::vector<int> first = DrawWithoutReplacement(n, options.pairs, rng);
+  const std::vector<int> second = DrawWithoutReplacement(n, options.pairs, rng);
   return MeanPairDistance(motion, first, second);
 }
 
 double MultiModality(const std::vector<Embeddings>& groups, std::mt19937_64& rng, const MultiModalityOptions& options) {
   if (options.texts < 1 || options.pairs_per_text < 1)
     Invalid("MultiModality: texts and pairs_per_text must be at least 1");
-  if (options.samples_per_text < 2 * options.pairs_per_text)
-    Invalid("MultiModality: " + std::to_string(options.pairs_per_text) + " disjoint pairs per text need at least " +
-            std::to_string(2 * options.pairs_per_text) + " samples per text, samples_per_text is " +
+  if (options.samples_per_text <= options.pairs_per_text)
+    Invalid("MultiModality: two draws of " + std::to_string(options.pairs_per_text) + " per text need more than " +
+            std::to_string(options.pairs_per_text) + " samples per text, samples_per_text is " +
             std::to_string(options.samples_per_text));
   if (static_cast<int>(groups.size()) < options.texts)
     Invalid("MultiModality: needs " + std::to_string(options.texts) + " texts with " +
@@ -225,7 +230,8 @@ double MultiModality(const std::vector<Embeddings>& groups, std::mt19937_64& rng
   chosen.resize(static_cast<std::size_t>(options.texts));
   double sum = 0.0;
   for (int g : chosen) {
-    const auto [first, second] = DisjointIndexSets(options.samples_per_text, options.pairs_per_text, rng);
+    const std::vector<int> first = DrawWithoutReplacement(options.samples_per_text, options.pairs_per_text, rng);
+    const std::vector<int> second = DrawWithoutReplacement(options.samples_per_text, options.pairs_per_text, rng);
     sum += MeanPairDistance(groups[static_cast<std::size_t>(g)], first, second);
   }
   return sum / options.texts;

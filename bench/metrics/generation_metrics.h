@@ -16,16 +16,19 @@
 //   R-Precision top-k, MM-Dist: shuffle the pairs, cut them into batches of 32 (the last partial
 //     batch is dropped, as the reference data loader does), per batch the 32 x 32 Euclidean
 //     distance matrix text x motion; a text scores a top-k hit when its own motion is among the k
-//     nearest motions of the batch (ties counted in the match's favour). R-Precision = hits /
+//     nearest motions of the batch, ranked by a stable sort (the reference's argsort with the
+//     index as tie-break: a motion at exactly the match's distance that comes earlier in the
+//     shuffled batch ranks ahead of it, so 32 identical motions score top-1 = 1/32 on average,
+//     never 1). R-Precision = hits /
 //     pairs used; MM-Dist = mean distance of the matched pairs (the trace of the distance
 //     matrices over the pairs used).
 //   FID: Fréchet distance between Gaussian fits (mean, covariance with N-1) of two sets,
 //     |mu1 - mu2|^2 + tr(S1 + S2 - 2 (S1 S2)^(1/2)). No randomness.
-//   Diversity: mean L2 distance between two disjoint random index sets of 300 samples
-//     (first 300 and next 300 of a shuffle: needs N >= 600).
-//   MultiModality: for 100 texts with 30 generations each, mean L2 distance over 10 random
-//     pairs per text (two disjoint sets of 10 of the text's 30 samples: a sample is never paired
-//     with itself); more groups than 100 -> 100 chosen at random.
+//   Diversity: mean L2 distance between paired samples of two independent draws of 300
+//     indices, each without replacement (the two draws may share indices; needs N > 300).
+//   MultiModality: for 100 texts with 30 generations each, mean L2 distance over 10 pairs per
+//     text: two independent draws of 10 of the text's 30 samples, each without replacement;
+//     more groups than 100 -> 100 chosen at random.
 //   Replications: a metric is repeated (20 times) with independent seeds and reported as
 //     mean ± 1.96·std/sqrt(n), std over the n values with divisor n (numpy's np.std, as the
 //     reference scripts compute it).
@@ -93,14 +96,14 @@ double Fid(const Embeddings& a, const Embeddings& b);
 // --- Diversity and MultiModality ----------------------------------------------------------------
 
 struct DiversityOptions {
-  int pairs = 300;  // needs N >= 2 * pairs
+  int pairs = 300;  // needs N > pairs
 };
 double Diversity(const Embeddings& motion, std::mt19937_64& rng, const DiversityOptions& options = {});
 
 struct MultiModalityOptions {
   int texts = 100;             // groups used (chosen at random when more are given)
   int samples_per_text = 30;   // every group must have exactly this many rows
-  int pairs_per_text = 10;     // needs samples_per_text >= 2 * pairs_per_text
+  int pairs_per_text = 10;     // needs samples_per_text > pairs_per_text
 };
 // `groups[t]`: the embeddings of the generations for text t (samples_per_text x D).
 double MultiModality(const std::vector<Embeddings>& groups, std::mt19937_64& rng,

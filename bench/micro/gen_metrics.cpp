@@ -95,18 +95,20 @@ void BM_MultiModality(benchmark::State& state) {
 }
 BENCHMARK(BM_MultiModality)->Unit(benchmark::kMicrosecond);
 
-// A whole table row as `rfb eval gen` computes it: 20 replications of R-Precision, MM-Dist,
-// Diversity and MultiModality (100 x 30) over N pairs, FID once (fixed embeddings).
+// A whole table row's metrics over embeddings: 20 replications of R-Precision, MM-Dist, FID
+// against a fixed reference, Diversity and MultiModality (100 x 30) over N pairs (the same
+// embeddings every replication: the evaluator's encoding of fresh crops, which `rfb eval gen`
+// adds, is bench_evaluator's).
 void BM_EvaluateGeneration(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  rfb::tables::GenerationEmbeddings e;
-  e.text = Sample(n, 7);
-  e.generated = Sample(n, 8);
-  e.real = Sample(n, 9);
+  rfb::tables::GenerationDraw d;
+  d.text = Sample(n, 7);
+  d.generated = Sample(n, 8);
+  const Embeddings reference = Sample(n, 9);
   const Embeddings all = Sample(3000, 10);
-  for (int t = 0; t < 100; ++t) e.multimodality.push_back(all.middleRows(30 * t, 30));
+  for (int t = 0; t < 100; ++t) d.multimodality.push_back(all.middleRows(30 * t, 30));
   for (auto _ : state) {
-    auto m = rfb::tables::EvaluateGeneration(e);
+    auto m = rfb::tables::EvaluateGeneration([&](int) { return d; }, reference);
     benchmark::DoNotOptimize(m.top1.mean);
   }
   SetCounters(state, n);

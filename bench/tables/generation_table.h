@@ -7,25 +7,33 @@
 // print them) and sit next to their neighbours: Top1 Top2 Top3 FID MM-Dist Div MModality |
 // Penetrate Float Skate.
 //
-// Use (e.g. `rfb eval gen`):
-//   rfb::tables::GenerationEmbeddings e;   // from the frozen evaluator
-//   e.text = ...;        // N x 512, caption i
-//   e.generated = ...;   // N x 512, the motion generated for caption i (or the real motion i
-//                        //          for the Ground-Truth row)
-//   e.real = ...;        // M x 512, real motions: the FID reference
-//   e.multimodality = ...;  // optional: 100 groups of 30 generations for one caption each
+// Use (the harness of bench/tables/torch/generation_harness.h does this for `rfb eval gen`):
+//   auto draw = [&](int replication) {     // what replication r scores, redrawn per replication
+//     rfb::tables::GenerationDraw d;
+//     d.text = ...;        // N x 512, caption i
+//     d.generated = ...;   // N x 512, the motion generated for caption i (or a fresh crop of the
+//                          //          real motion i for the Ground-Truth row)
+//     d.multimodality = ...;  // optional: 100 groups of 30 generations for one caption each
+//     return d;
+//   };
+//   rfb::tables::GenerationMetricOptions options;  // 20 replications, seed 0
+//   options.redrawn = "captions, crops";           // recorded in the protocol
 //   rfb::tables::GenerationTableRow row;
 //   row.method = "MLD";
-//   row.metrics = rfb::tables::EvaluateGeneration(e);  // 20 replications, seed 0
+//   row.metrics = rfb::tables::EvaluateGeneration(draw, reference, options);  // reference: M x 512
 //   row.physics = rfb::metrics::PoolArtifacts(clips);  // optional
 //   table.rows.push_back(row);
 //   WriteFileAtomically(json_path, rfb::tables::GenerationTableJsonText(table));
 //   WriteFileAtomically(md_path, rfb::tables::GenerationTableMarkdown(table));
 //
+// The FID reference is ONE fixed set for every row of a table: the real test-split motions,
+// cropped once (REFERENCES.md §7); the Ground-Truth row is the test split re-cropped and
+// re-shuffled against it, so its FID is the sampling floor.
+//
 // Sizes: R-Precision needs N >= 32 (pairs beyond a multiple of 32 are dropped per shuffle),
-// FID N, M >= 2 (a full-rank covariance wants more than 512), Diversity N >= 600 (300 disjoint
-// pairs), MultiModality 100 groups of exactly 30; a smaller set gives std::invalid_argument
-// naming the metric (shrink the options for small sets).
+// FID N, M >= 2 (a full-rank covariance wants more than 512), Diversity N > 300 (two draws of
+// 300), MultiModality 100 groups of exactly 30; a smaller set gives std::invalid_argument
+// naming the metric (shrink the options for small sets: the protocol record then says so).
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
@@ -40,10 +48,10 @@
 
 namespace rfb::tables {
 
-struct GenerationEmbeddings {
+// What one replication scores.
+struct GenerationDraw {
   metrics::Embeddings text;       // N x D, row i = caption i
   metrics::Embeddings generated;  // N x D, row i = the motion for caption i
-  metrics::Embeddings real;       // M x D, real motions (the FID reference)
   std::vector<metrics::Embeddings> multimodality;  // empty = no MultiModality
 };
 
@@ -53,7 +61,30 @@ struct GenerationMetricOptions {
   metrics::RPrecisionOptions r_precision;      // batches of 32, top-3
   metrics::DiversityOptions diversity;         // 300 pairs
   metrics::MultiModalityOptions multimodality; // 100 texts x 30, 10 pairs
+  // What the draw function redraws each replication, besides the metrics' own shuffles and
+  // draws (e.g. "captions, crops"; "" = nothing: the same embeddings every replication, so FID
+  // has no spread). Recorded in the protocol.
+  std::string redrawn;
 };
+
+// The protocol that actually ran, recorded beside the numbers.
+struct GenerationProtocol {
+  int replications = 0;
+  std::string redrawn;             // as GenerationMetricOptions::redrawn
+  int samples = 0;                 // text-motion pairs per replication (the generated set of FID)
+  int r_precision_batch = 0;       // batch size
+  int r_precision_pairs = 0;       // pairs scored per replication (whole batches only)
+  int fid_reference_samples = 0;   // rows of the fixed FID reference
+  int diversity_pairs = 0;
+  int multimodality_texts = 0;     // 0 = MultiModality not measured
+  int multimodality_samples = 0;   // generations per text
+  int multimodality_pairs = 0;     // pairs per text
+};
+// Where `protocol` falls short of the reference protocol (20 replications that redraw something,
+// batches of 32, 300 Diversity pairs, MultiModality, when measured, over 100 texts x 30
+// generations with 10 pairs), one phrase each, e.g. "Diversity over 150 pairs (protocol: 300)";
+// empty = none.
+std::vector<std::string> ProtocolShortfalls(const GenerationProtocol& protocol);
 
 struct GenerationMetrics {
   metrics::MeanCI top1, top2, top3;  // R-Precision
@@ -61,22 +92,15 @@ struct GenerationMetrics {
   metrics::MeanCI mm_dist;
   metrics::MeanCI diversity;
   std::optional<metrics::MeanCI> multimodality;  // absent without multimodality groups
-  int replications = 0;
-  int samples = 0;  // N, text-motion pairs
+  GenerationProtocol protocol;
 };
 
-// All generation metrics over one set of embeddings, replicated `options.replications` times.
-// Replication r draws from std::mt19937_64(ReplicationSeed(seed, r)) in this order: the
-// R-Precision shuffle, the Diversity sets, the MultiModality choices. FID has no randomness: with
-// one fixed set of embeddings it is computed once and its CI is 0 (use the overload below to
-// vary the generated motions per replication, as the reference protocol does).
-GenerationMetrics EvaluateGeneration(const GenerationEmbeddings& embeddings, const GenerationMetricOptions& options = {});
-
-// The same with fresh embeddings per replication: `embeddings_for(r)` is called once for each
-// r = 0..replications-1, in order (e.g. motions generated again with seed r); FID is computed
-// every replication.
-GenerationMetrics EvaluateGeneration(const std::function<GenerationEmbeddings(int replication)>& embeddings_for,
-                                     const GenerationMetricOptions& options = {});
+// All generation metrics, replicated `options.replications` times: replication r calls
+// `draw(r)` (r = 0, 1, ... in order), then draws from std::mt19937_64(ReplicationSeed(seed, r))
+// in this order: the R-Precision shuffle, the Diversity sets, the MultiModality choices. FID is
+// each replication's generated motions against `fid_reference` (M x D, fitted once).
+GenerationMetrics EvaluateGeneration(const std::function<GenerationDraw(int replication)>& draw,
+                                     const metrics::Embeddings& fid_reference, const GenerationMetricOptions& options = {});
 
 // --- The table -------------------------------------------------------------------------------
 
@@ -89,15 +113,20 @@ struct GenerationTableRow {
 struct GenerationTable {
   std::string title;  // e.g. "Generation metrics on <dataset> test split"
   std::vector<GenerationTableRow> rows;
+  std::vector<std::string> notes;  // printed under the table (e.g. a scored set the evaluator trained on)
 };
 
 // A Markdown table (GitHub pipe syntax) headed by "### <title>" when the title is set, one row
-// per method, each value "mean ± ci" with 3 decimals (as the paper prints them), then a line with
-// the replications and the physics units.
+// per method, each value "mean ± ci" with 3 decimals (as the paper prints them), then the
+// protocol of each row (a row short of the reference protocol is marked † in its method cell and
+// its shortfalls are listed), the units and the notes.
 std::string GenerationTableMarkdown(const GenerationTable& table);
 
-// JSON: {"table": "generation", "title": ..., "columns": [...], "rows": [{"method": ...,
-// "replications": 20, "samples": N, "r_precision": {"top1": {"mean": m, "ci95": c}, "top2": ...,
+// JSON: {"table": "generation", "title": ..., "columns": [...], "notes": [...], "rows": [{"method": ...,
+// "protocol": {"replications": 20, "redrawn": ..., "samples": N, "r_precision_batch": 32,
+// "r_precision_pairs": ..., "fid_reference_samples": M, "diversity_pairs": 300,
+// "multimodality_texts": 100, "multimodality_samples": 30, "multimodality_pairs": 10,
+// "shortfalls": [...]}, "r_precision": {"top1": {"mean": m, "ci95": c}, "top2": ...,
 // "top3": ...}, "fid": {...}, "mm_dist": {...}, "diversity": {...}, "multimodality": {...} | null,
 // "physics": {"penetrate_mm": ..., "float_mm": ..., "skate_mm_per_frame": ...} | null}]}.
 // Doubles are written so that they read back exactly.

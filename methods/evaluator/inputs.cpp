@@ -4,6 +4,7 @@
 #include <set>
 
 #include "sim/util/error.h"
+#include "sim/util/random.h"
 
 namespace rfb::evaluator {
 namespace {
@@ -80,6 +81,15 @@ MatrixRXf MakeMotionInput(const motion::Features& features, const Eigen::VectorX
     for (int t = 0; t < frames; ++t) out(t, c) = static_cast<float>((features(first_frame + t, c) - mean(c)) / s);
   }
   return out;
+}
+
+std::pair<int, int> RandomCrop(int begin, int end, std::mt19937_64& rng) {
+  const int length = end - begin;
+  int frames = length / kFramesPerStep * kFramesPerStep;
+  if (UniformBelow(rng, 3) == 0 && frames > 2 * kFramesPerStep) frames -= kFramesPerStep;
+  frames = std::min(frames, kMaxMotionFrames);
+  const int offset = begin + static_cast<int>(UniformBelow(rng, static_cast<std::uint64_t>(length - frames + 1)));
+  return {offset, offset + frames};
 }
 
 }  // namespace rfb::evaluator

@@ -10,7 +10,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "methods/evaluator/word_vectors.h"
@@ -47,5 +49,10 @@ int MotionInputDim(int feature_dim);
 // InputError (naming `name`) for fewer than 4 rows or a width that does not match mean/std.
 MatrixRXf MakeMotionInput(const motion::Features& features, const Eigen::VectorXd& mean, const Eigen::VectorXd& std,
                           const std::string& name, int max_frames = kMaxMotionFrames, int first_frame = 0);
+
+// T2M's random crop of the frame range [begin, end) (its training and evaluation loaders): a
+// multiple of 4 frames, one step shorter a third of the time (when more than 8 remain), at most
+// 196, at a uniform offset. Returns [crop_begin, crop_end). Draws with UniformBelow (sim/util/random.h).
+std::pair<int, int> RandomCrop(int begin, int end, std::mt19937_64& rng);
 
 }  // namespace rfb::evaluator

@@ -10,10 +10,16 @@
 #include <cstring>
 #include <filesystem>
 #include <numeric>
+#include <optional>
 #include <random>
+#include <sstream>
+#include <string_view>
 #include <vector>
 
+#include "methods/training/resumable_training.h"
+#include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/hash.h"
 #include "sim/util/random.h"
 
 namespace rfb::generator {
@@ -228,9 +234,13 @@ Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& pa
 }
 
 void SaveAtomically(torch::serialize::OutputArchive& archive, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  archive.save_to(tmp);
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, [&](std::ostream& out) { archive.save_to(out); });
+}
+
+std::string ArchiveBytes(torch::serialize::OutputArchive& archive) {
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  return bytes.str();
 }
 
 // The windows that cover `units` rows with windows of `window` rows (see the header): (start,
@@ -406,129 +416,112 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
   Header header{config, dim, options.window, dataset.mean, dataset.std};
   VaeNet net(dim, config);
   torch::optim::AdamW optimizer(net->parameters(), torch::optim::AdamWOptions(options.learning_rate).weight_decay(options.weight_decay));
-  const torch::Tensor run_key = torch::tensor(std::vector<double>{static_cast<double>(options.seed), options.learning_rate, options.weight_decay,
-                                                                  static_cast<double>(options.batch_size), static_cast<double>(options.window),
-                                                                  options.joint_weight, options.kl_weight, static_cast<double>(clips.size())});
+  // Everything that decides the batches; a state of another run is refused.
+  training::RunKey run_key;
+  run_key.numbers = {static_cast<double>(options.seed), options.learning_rate, options.weight_decay, static_cast<double>(options.batch_size),
+                     static_cast<double>(options.window), options.joint_weight, options.kl_weight, static_cast<double>(clips.size()),
+                     static_cast<double>(dim), config.dropout};
+  run_key.text = config.Text() + " mean " +
+                 HashText(Fnv1a(std::string_view(reinterpret_cast<const char*>(dataset.mean.data()), sizeof(double) * dataset.mean.size())));
   const int batches = static_cast<int>(clips.size()) / options.batch_size;
-  int first_epoch = 0, first_batch = 0;
-  double loss_sum = 0.0;
   const std::string state_path = out + ".state";
-  if (options.resume && std::filesystem::exists(state_path)) {
-    torch::serialize::InputArchive state;
-    state.load_from(state_path);
-    const Header saved = ReadHeader(state, state_path);
-    torch::Tensor saved_key, position;
-    state.read("run", saved_key);
-    state.read("position", position);
-    const bool same = saved.feature_dim == dim && saved.window == options.window && saved.config.Text() == config.Text() &&
-                      saved.config.dropout == config.dropout && saved_key.sizes() == run_key.sizes() && torch::equal(saved_key, run_key) &&
-                      saved.mean.size() == header.mean.size() && saved.mean == header.mean;
-    if (!same) ThrowInputError(state_path, 0, "a training state of a different run (other data, sizes or options); delete it to start afresh");
-    torch::serialize::InputArchive model, adam;
-    state.read("model", model);
-    state.read("optimizer", adam);
-    net->load(model);
-    optimizer.load(adam);
-    first_epoch = static_cast<int>(position[0].item<double>());
-    first_batch = static_cast<int>(position[1].item<double>());
-    loss_sum = position[2].item<double>();
-    summary.resumed_epoch = first_epoch;
-    summary.resumed_batch = first_batch;
+  training::Position start;
+  if (options.resume) {
+    if (std::optional<training::SavedState> state = training::LoadState(state_path, run_key)) {
+      std::istringstream bytes(state->payload);
+      torch::serialize::InputArchive archive, model, adam;
+      archive.load_from(bytes);
+      archive.read("model", model);
+      archive.read("optimizer", adam);
+      net->load(model);
+      optimizer.load(adam);
+      start = state->position;
+      summary.resumed_epoch = start.epoch;
+      summary.resumed_batch = start.batch;
+    }
   }
-  auto save = [&](const std::string& path, bool with_state, int epoch, int batch) {
-    torch::serialize::OutputArchive archive;
+  auto write_checkpoint = [&] {
+    torch::serialize::OutputArchive archive, model;
     WriteHeader(archive, header);
-    torch::serialize::OutputArchive model;
     net->save(model);
     archive.write("model", model);
-    if (with_state) {
-      torch::serialize::OutputArchive adam;
-      optimizer.save(adam);
-      archive.write("optimizer", adam);
-      archive.write("run", run_key);
-      archive.write("position", torch::tensor(std::vector<double>{static_cast<double>(epoch), static_cast<double>(batch), loss_sum}));
-    }
-    SaveAtomically(archive, path);
+    SaveAtomically(archive, out);
+  };
+  auto save = [&](const training::Position& position, bool epoch_finished) {
+    torch::serialize::OutputArchive archive, model, adam;
+    net->save(model);
+    optimizer.save(adam);
+    archive.write("model", model);
+    archive.write("optimizer", adam);
+    training::SaveState(state_path, run_key, position, ArchiveBytes(archive));
+    if (epoch_finished) write_checkpoint();  // the latest finished epoch is always usable
   };
 
   net->train();
-  bool first_full_epoch = true;
-  for (int epoch = first_epoch; epoch < options.epochs; ++epoch) {
+  std::vector<int> order(clips.size());
+  auto begin_epoch = [&](int epoch) {
     // The epoch's order depends only on (seed, epoch).
     std::mt19937_64 order_rng(BatchSeed(options.seed, epoch, -1));
-    std::vector<int> order(clips.size());
     std::iota(order.begin(), order.end(), 0);
     for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[UniformBelow(order_rng, i + 1)]);
-    const bool partial = epoch == first_epoch && first_batch > 0;
-    if (!partial) loss_sum = 0.0;
-    for (int b = (epoch == first_epoch ? first_batch : 0); b < batches; ++b) {
-      if (options.stop && options.stop->load()) {
-        save(state_path, true, epoch, b);
-        summary.stopped = true;
-        summary.epochs_done = epoch;
-        summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-        return summary;
-      }
-      const std::uint64_t batch_seed = BatchSeed(options.seed, epoch, b);
-      std::mt19937_64 rng(batch_seed);
-      torch::manual_seed(batch_seed);
-      // A random crop of `window` frames from each clip (the whole clip when it is shorter).
-      std::vector<torch::Tensor> crops;
-      std::vector<std::int64_t> lengths;
-      std::int64_t longest = 0;
-      for (int i = 0; i < options.batch_size; ++i) {
-        const torch::Tensor& clip = clips[static_cast<size_t>(order[static_cast<size_t>(b * options.batch_size + i)])];
-        const std::int64_t frames = clip.size(0), length = std::min<std::int64_t>(frames, options.window);
-        const std::int64_t offset = static_cast<std::int64_t>(UniformBelow(rng, static_cast<std::uint64_t>(frames - length + 1)));
-        crops.push_back(clip.narrow(0, offset, length));
-        lengths.push_back(length);
-        longest = std::max(longest, length);
-      }
-      Batch batch{torch::zeros({options.batch_size, longest, dim}), torch::zeros({options.batch_size, longest})};
-      for (int i = 0; i < options.batch_size; ++i) {
-        batch.x[i].narrow(0, 0, lengths[static_cast<size_t>(i)]).copy_(crops[static_cast<size_t>(i)]);
-        batch.valid[i].narrow(0, 0, lengths[static_cast<size_t>(i)]).fill_(1.0);
-      }
-      const auto [mu, logvar] = net->Encode(batch.x, batch.valid);
-      const torch::Tensor z = mu + torch::exp(0.5 * logvar) * torch::randn_like(mu);
-      const torch::Tensor pred = net->Decode(z, batch.valid);
-      const torch::Tensor frames = batch.valid.sum();
-      const torch::Tensor feature_loss =
-          (torch::smooth_l1_loss(pred, batch.x, at::Reduction::None).mean(-1) * batch.valid).sum() / frames;
-      torch::Tensor loss = feature_loss;
-      if (options.joint_weight > 0) {
-        const torch::Tensor joints_pred = RecoverJoints(pred * std_t + mean_t);
-        const torch::Tensor joints_true = RecoverJoints(batch.x * std_t + mean_t);
-        const torch::Tensor joint_loss =
-            (torch::smooth_l1_loss(joints_pred, joints_true, at::Reduction::None).mean({2, 3}) * batch.valid).sum() / frames;
-        loss = loss + options.joint_weight * joint_loss;
-      }
-      const torch::Tensor tokens = Subsample(batch.valid, kFramesPerLatent);
-      const torch::Tensor kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).mean(-1);
-      loss = loss + options.kl_weight * (kl * tokens).sum() / tokens.sum();
-      optimizer.zero_grad();
-      loss.backward();
-      optimizer.step();
-      loss_sum += loss.item<double>();
-      const bool epoch_end = b + 1 == batches;
-      if (options.progress && (epoch_end || (options.progress_every > 0 && (b + 1) % options.progress_every == 0))) {
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-        options.progress(epoch + 1, options.epochs, b + 1, batches, loss_sum / (b + 1), seconds);
-      }
+  };
+  auto train_batch = [&](int epoch, int b) {
+    const std::uint64_t batch_seed = BatchSeed(options.seed, epoch, b);
+    std::mt19937_64 rng(batch_seed);
+    torch::manual_seed(batch_seed);
+    // A random crop of `window` frames from each clip (the whole clip when it is shorter).
+    std::vector<torch::Tensor> crops;
+    std::vector<std::int64_t> lengths;
+    std::int64_t longest = 0;
+    for (int i = 0; i < options.batch_size; ++i) {
+      const torch::Tensor& clip = clips[static_cast<size_t>(order[static_cast<size_t>(b * options.batch_size + i)])];
+      const std::int64_t frames = clip.size(0), length = std::min<std::int64_t>(frames, options.window);
+      const std::int64_t offset = static_cast<std::int64_t>(UniformBelow(rng, static_cast<std::uint64_t>(frames - length + 1)));
+      crops.push_back(clip.narrow(0, offset, length));
+      lengths.push_back(length);
+      longest = std::max(longest, length);
     }
-    summary.last_epoch_loss = loss_sum / batches;
-    if (first_full_epoch && !partial) {
-      summary.first_epoch_loss = summary.last_epoch_loss;
-      first_full_epoch = false;
+    Batch batch{torch::zeros({options.batch_size, longest, dim}), torch::zeros({options.batch_size, longest})};
+    for (int i = 0; i < options.batch_size; ++i) {
+      batch.x[i].narrow(0, 0, lengths[static_cast<size_t>(i)]).copy_(crops[static_cast<size_t>(i)]);
+      batch.valid[i].narrow(0, 0, lengths[static_cast<size_t>(i)]).fill_(1.0);
     }
-    summary.epochs_done = epoch + 1;
-    save(state_path, true, epoch + 1, 0);
-    save(out, false, epoch + 1, 0);  // the latest finished epoch is always usable
-  }
-  net->eval();
-  save(out, false, options.epochs, 0);
-  summary.epochs_done = std::max(first_epoch, options.epochs);
+    const auto [mu, logvar] = net->Encode(batch.x, batch.valid);
+    const torch::Tensor z = mu + torch::exp(0.5 * logvar) * torch::randn_like(mu);
+    const torch::Tensor pred = net->Decode(z, batch.valid);
+    const torch::Tensor frames = batch.valid.sum();
+    const torch::Tensor feature_loss = (torch::smooth_l1_loss(pred, batch.x, at::Reduction::None).mean(-1) * batch.valid).sum() / frames;
+    torch::Tensor loss = feature_loss;
+    if (options.joint_weight > 0) {
+      const torch::Tensor joints_pred = RecoverJoints(pred * std_t + mean_t);
+      const torch::Tensor joints_true = RecoverJoints(batch.x * std_t + mean_t);
+      const torch::Tensor joint_loss =
+          (torch::smooth_l1_loss(joints_pred, joints_true, at::Reduction::None).mean({2, 3}) * batch.valid).sum() / frames;
+      loss = loss + options.joint_weight * joint_loss;
+    }
+    const torch::Tensor tokens = Subsample(batch.valid, kFramesPerLatent);
+    const torch::Tensor kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).mean(-1);
+    loss = loss + options.kl_weight * (kl * tokens).sum() / tokens.sum();
+    optimizer.zero_grad();
+    loss.backward();
+    optimizer.step();
+    return loss.item<double>();
+  };
+  training::LoopOptions loop;
+  loop.epochs = options.epochs;
+  loop.batches = batches;
+  loop.stop = options.stop;
+  loop.progress_every = options.progress_every;
+  loop.progress = options.progress;
+  const training::LoopResult result = training::RunEpochs(loop, start, begin_epoch, train_batch, save);
+  summary.stopped = result.stopped;
+  summary.first_epoch_loss = result.first_epoch_loss;
+  summary.last_epoch_loss = result.last_epoch_loss;
+  summary.epochs_done = result.epochs_done;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  if (result.stopped) return summary;
+  net->eval();
+  write_checkpoint();
   return summary;
 }
 

@@ -79,14 +79,9 @@ double AngleLerp(double a, double b, double u) {
 
 // --- Rng ------------------------------------------------------------------------------------
 
-std::uint64_t Rng::Next() {
-  std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-double Rng::Uniform() { return static_cast<double>(Next() >> 11) * (1.0 / 9007199254740992.0); }
-double Rng::Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+std::uint64_t Rng::Next() { return stream_.Next(); }
+double Rng::Uniform() { return stream_.Uniform(); }
+double Rng::Uniform(double lo, double hi) { return stream_.Uniform(lo, hi); }
 int Rng::Int(int lo, int hi) {
   if (hi <= lo) return lo;
   const auto span = static_cast<std::uint64_t>(hi - lo + 1);

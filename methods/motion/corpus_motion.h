@@ -22,16 +22,18 @@
 
 #include "methods/motion/corpus_body.h"
 #include "methods/motion/skeleton.h"
+#include "sim/util/random.h"
 
 namespace rfb::motion::corpus {
 
 constexpr double kGravity = 9.81;  // m/s^2
 constexpr double kFrameTime = 1.0 / kHumanML3DFps;
 
-// A small deterministic generator (SplitMix64), the same on every platform and standard library.
+// A small deterministic generator (SplitMix64Stream, sim/util/random.h), the same on every
+// platform and standard library.
 class Rng {
  public:
-  explicit Rng(std::uint64_t seed) : state_(seed) {}
+  explicit Rng(std::uint64_t seed) : stream_(seed) {}
   std::uint64_t Next();
   double Uniform();                          // [0, 1)
   double Uniform(double lo, double hi);      // [lo, hi)
@@ -43,7 +45,7 @@ class Rng {
   }
 
  private:
-  std::uint64_t state_;
+  SplitMix64Stream stream_;
 };
 
 // Mixes a corpus seed and a clip index into the clip's own seed.

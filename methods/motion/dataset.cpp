@@ -13,6 +13,7 @@
 
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/random.h"
 
 namespace rfb::motion {
 
@@ -181,25 +182,6 @@ double Percentile(std::vector<double> values, double fraction) {
   return values[low] + (position - low) * (values[high] - values[low]);
 }
 
-// SplitMix64: a small, fully specified generator, so that splits are identical everywhere
-// (std::shuffle's use of the engine is implementation-defined).
-struct SplitMix64 {
-  std::uint64_t state;
-  std::uint64_t Next() {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
-  // Uniform in [0, n) without modulo bias.
-  std::uint64_t Below(std::uint64_t n) {
-    const std::uint64_t limit = UINT64_MAX - UINT64_MAX % n;
-    std::uint64_t x;
-    do x = Next();
-    while (x >= limit);
-    return x % n;
-  }
-};
 
 // "<name>_<digits>" -> (name, index); anything else -> (id, 0).
 std::pair<std::string, long> MotionNameAndIndex(const std::string& id) {
@@ -593,7 +575,7 @@ PolicySplit MakePolicySplit(const Dataset& dataset, const PolicySplitOptions& op
     strata[clip.category].push_back(clip.id);
   }
 
-  SplitMix64 rng{options.seed};
+  SplitMix64Stream rng(options.seed);  // fully specified: the splits are identical everywhere
   for (auto& [category, members] : strata) {  // std::map: categories in a fixed order
     std::sort(members.begin(), members.end());
     for (std::size_t i = members.size(); i > 1; --i) std::swap(members[i - 1], members[rng.Below(i)]);

@@ -1,9 +1,11 @@
 #include "methods/motion/features.h"
 
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
 
+#include "bench/metrics/foot_contact.h"
 #include "sim/util/error.h"
 
 namespace rfb::motion {
@@ -202,6 +204,9 @@ ProcessedMotion ProcessJoints(const JointPositions& joints, const FeatureOptions
   const int J = skeleton.num_joints;
   const FeatureLayout layout = LayoutFor(J);
   out.features.setZero(frames - 1, layout.dim);
+  const metrics::ContactLabels contacts = metrics::ContactBySquaredStep(
+      p, {skeleton.left_foot_joints[0], skeleton.left_foot_joints[1], skeleton.right_foot_joints[0], skeleton.right_foot_joints[1]},
+      threshold);
   for (int t = 0; t + 1 < frames; ++t) {
     auto row = out.features.row(t);
     // Root: half the yaw change (w >= 0 so that arcsin gives the signed half angle), velocity.
@@ -218,10 +223,7 @@ ProcessedMotion ProcessJoints(const JointPositions& joints, const FeatureOptions
     WriteBoneRotations(p, t, heading[t], skeleton, layout, row);
     for (int j = 0; j < J; ++j)
       row.segment<3>(layout.vel_begin + 3 * j) = (heading[t] * (At(p, t + 1, j) - At(p, t, j))).transpose();
-    const int feet[4] = {skeleton.left_foot_joints[0], skeleton.left_foot_joints[1], skeleton.right_foot_joints[0],
-                         skeleton.right_foot_joints[1]};
-    for (int k = 0; k < 4; ++k)
-      row[layout.contact_begin + k] = (At(p, t + 1, feet[k]) - At(p, t, feet[k])).squaredNorm() < threshold ? 1.0 : 0.0;
+    for (int k = 0; k < 4; ++k) row[layout.contact_begin + k] = contacts(t, k) ? 1.0 : 0.0;
   }
   return out;
 }

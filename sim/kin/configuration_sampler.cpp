@@ -9,17 +9,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 }
 
-uint64_t SplitMix64::Next() {
-  uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-double SplitMix64::Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
-
-double SplitMix64::Uniform(double low, double high) { return low + (high - low) * Uniform(); }
-
 ConfigurationSampler::ConfigurationSampler(const RobotModel& model, uint64_t seed)
     : model_(model), reference_(model.ReferenceQpos()), rng_(seed) {}
 

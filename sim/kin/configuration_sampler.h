@@ -1,26 +1,16 @@
 // Random configurations of a RobotModel, for parity checks and tests.
 //
-// Deterministic on every platform: the generator is SplitMix64 and the mapping to doubles is our
-// own (no std::uniform_real_distribution, whose output is implementation-defined).
+// Deterministic on every platform: the generator is SplitMix64Stream (sim/util/random.h) and the
+// mapping to doubles is our own (no std::uniform_real_distribution, whose output is
+// implementation-defined).
 #pragma once
 
 #include <cstdint>
 
 #include "sim/model/robot_model.h"
+#include "sim/util/random.h"
 
 namespace rfb::sim {
-
-// SplitMix64 (Steele, Lea, Flood 2014): a small, fast, well-mixed 64-bit generator.
-class SplitMix64 {
- public:
-  explicit SplitMix64(uint64_t seed) : state_(seed) {}
-  uint64_t Next();
-  double Uniform();                       // [0, 1), 53 random bits
-  double Uniform(double low, double high);
-
- private:
-  uint64_t state_;
-};
 
 // Draws configurations "in range": a limited hinge or slide uniformly within its range; an
 // unlimited hinge in [-pi, pi); an unlimited slide within 1 m of its reference; a free joint's
@@ -36,7 +26,7 @@ class ConfigurationSampler {
  private:
   const RobotModel& model_;
   VecX reference_;
-  SplitMix64 rng_;
+  SplitMix64Stream rng_;
 };
 
 }  // namespace rfb::sim

@@ -15,6 +15,31 @@ inline std::uint64_t SplitMix64(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
+// A SplitMix64 stream (Steele, Lea, Flood 2014): output n is SplitMix64(seed + n * golden gamma).
+// The one small generator of the project (corpus clips, dataset splits, configuration samples).
+class SplitMix64Stream {
+ public:
+  explicit SplitMix64Stream(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t Next() {
+    const std::uint64_t out = SplitMix64(state_);
+    state_ += 0x9e3779b97f4a7c15ull;
+    return out;
+  }
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }  // [0, 1), 53 random bits
+  double Uniform(double low, double high) { return low + (high - low) * Uniform(); }
+  // Uniform in [0, n), n >= 1, by rejection (as UniformBelow).
+  std::uint64_t Below(std::uint64_t n) {
+    const std::uint64_t limit = ~0ull - (~0ull % n);
+    std::uint64_t x;
+    do x = Next();
+    while (x >= limit);
+    return x % n;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
 // Independent seeds for (seed, epoch, batch) of a training run, so that any batch can be replayed
 // (batch -1: the epoch's own seed, e.g. for its order).
 inline std::uint64_t BatchSeed(std::uint64_t seed, int epoch, int batch) {

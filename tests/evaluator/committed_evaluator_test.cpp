@@ -5,13 +5,16 @@
 
 #include <filesystem>
 
-#include "methods/evaluator/evaluation.h"
+#include "bench/tables/torch/evaluator_checks.h"
 #include "methods/evaluator/evaluator.h"
 #include "methods/motion/corpus.h"
 #include "tests/test_support.h"
 
 namespace rfb::evaluator {
 namespace {
+
+using tables::EvaluatorChecks;
+using tables::RunEvaluatorChecks;
 
 TEST(CommittedEvaluator, PassesItsChecksOnAnUnseenCorpus) {
   const std::string checkpoint = test::SourcePath(kDefaultEvaluator);
@@ -32,11 +35,11 @@ TEST(CommittedEvaluator, PassesItsChecksOnAnUnseenCorpus) {
   const EvaluatorChecks checks = RunEvaluatorChecks(evaluator, dataset, "test", 0, 20);
   std::printf("%s", checks.report.c_str());
   EXPECT_GE(checks.ground_truth.top3.mean, 0.85);
-  // FID(test vs train) of a 105-clip split is dominated by the sample size (a 105 x 512 set has
-  // a rank-104 covariance); it is printed beside its floor, and the 600-clip split of the
-  // default corpus is at its floor (data/evaluator/README.md, rfb evaluator check). Here it is
-  // only printed.
-  EXPECT_GE(checks.ground_truth.fid.mean, 0.0);
+  // Ground-Truth FID: the split re-cropped against its own motions cropped once, the sampling
+  // floor of the protocol. Every replication redraws crops, so it has a spread, and it is far
+  // below the distance between the split and the train motions.
+  EXPECT_GT(checks.ground_truth.fid.ci95, 0.0);
+  EXPECT_LT(checks.ground_truth.fid.mean, 0.5 * checks.fid_split_train);
   EXPECT_GT(checks.fid_floor, 0.0);
   EXPECT_NEAR(checks.shuffled_top3.mean, 3.0 / 32.0, 0.05);
   EXPECT_NEAR(checks.shuffled_top1.mean, 1.0 / 32.0, 0.03);

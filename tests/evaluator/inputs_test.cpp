@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "methods/evaluator/evaluation.h"
+#include "bench/tables/torch/evaluator_checks.h"
 #include "methods/evaluator/inputs.h"
 #include "methods/evaluator/word_vectors.h"
 #include "methods/motion/corpus_grammar.h"
@@ -15,6 +15,9 @@
 
 namespace rfb::evaluator {
 namespace {
+
+using tables::HeldOutParaphrase;
+using tables::ParaphraseSubstitutes;
 
 const WordVectors& Vectors() {
   static const WordVectors vectors = WordVectors::Load(test::SourcePath(kDefaultWordVectors));

@@ -5,7 +5,7 @@
 
 #include <filesystem>
 
-#include "methods/evaluator/evaluation.h"
+#include "bench/tables/torch/evaluator_checks.h"
 #include "methods/evaluator/evaluator.h"
 #include "methods/motion/corpus.h"
 #include "sim/util/error.h"

@@ -136,6 +136,21 @@ TEST(GenerationMetricsRPrecision, KnownRanksInOneBatch) {
   EXPECT_NEAR(r.mm_dist, 1.05, 1e-12);
 }
 
+TEST(GenerationMetricsRPrecision, IdenticalMotionsScoreChanceNotOne) {
+  // A generator that emits one motion for every text: every motion of a batch is at the same
+  // distance from a text, so the match's rank is decided by the tie rule alone. Ties are not
+  // hits in the match's favour (index tie-break of a stable sort in the shuffled batch): top-k
+  // = k/32 on average, within 5 sd over 6400 pairs.
+  const Embeddings text = Gaussian(6400, 16, 7);
+  const Embeddings motion = Gaussian(1, 16, 8).replicate(6400, 1);
+  std::mt19937_64 rng(0);
+  const RPrecisionResult r = RPrecisionAndMMDist(text, motion, rng);
+  for (int k = 1; k <= 3; ++k) {
+    const double p = k / 32.0;
+    EXPECT_NEAR(r.top_k[k - 1], p, 5.0 * std::sqrt(p * (1 - p) / 6400)) << "top-" << k;
+  }
+}
+
 TEST(GenerationMetricsRPrecision, SameSeedSameResultAndClearErrors) {
   const Embeddings text = Gaussian(320, 8, 4), motion = Gaussian(320, 8, 5);
   std::mt19937_64 a(9), b(9);
@@ -259,17 +274,36 @@ TEST(GenerationMetricsRandom, NonFiniteEmbeddingsAreRejected) {
 
 // --- Diversity and MultiModality -----------------------------------------------------------------
 
-TEST(GenerationMetricsDiversity, EquidistantSetGivesItsDistance) {
-  // Rows 2 e_i: every two distinct rows are 2 sqrt 2 apart. Disjoint index sets never pair a
-  // row with itself, so Diversity is exactly 2 sqrt 2.
-  const Embeddings x = 2.0 * Eigen::MatrixXd::Identity(600, 600);
-  std::mt19937_64 rng(1);
-  EXPECT_NEAR(Diversity(x, rng), 2.0 * std::sqrt(2.0), 1e-12);
+// The paired draws Diversity and MultiModality make, replayed with the documented algorithm
+// (the first `count` of a RandomPermutation, twice, independently): how many of the `count`
+// pairs pair an index with itself.
+int SelfPairs(int n, int count, std::mt19937_64& rng) {
+  std::vector<int> first = RandomPermutation(n, rng), second = RandomPermutation(n, rng);
+  int same = 0;
+  for (int i = 0; i < count; ++i) same += first[static_cast<std::size_t>(i)] == second[static_cast<std::size_t>(i)] ? 1 : 0;
+  return same;
+}
+
+TEST(GenerationMetricsDiversity, EquidistantSetGivesItsDistanceExceptForSelfPairs) {
+  // Rows 2 e_i: two distinct rows are 2 sqrt 2 apart. The two draws are independent (REFERENCES
+  // §7), so a pair may hold the same row twice (distance 0): Diversity = 2 sqrt 2 (300 - s) / 300
+  // with s the self-pairs of the draws, replayed here.
+  const Embeddings x = 2.0 * Eigen::MatrixXd::Identity(301, 301);
+  int total_self = 0;
+  for (int seed = 0; seed < 20; ++seed) {
+    std::mt19937_64 rng(static_cast<std::uint64_t>(seed)), replay(static_cast<std::uint64_t>(seed));
+    const int self = SelfPairs(301, 300, replay);
+    total_self += self;
+    EXPECT_NEAR(Diversity(x, rng), 2.0 * std::sqrt(2.0) * (300 - self) / 300.0, 1e-12) << "seed " << seed;
+  }
+  // Disjoint draws (the old rule) would never pair a row with itself; independent ones do,
+  // about once per draw here (300 pairs, 1/301 each).
+  EXPECT_GT(total_self, 0);
 }
 
 TEST(GenerationMetricsDiversity, TwoPointSetGivesTheFractionOfMixedPairs) {
-  // 1000 rows at 0 and 1000 at e_1: a pair is 1 apart when mixed, else 0; for disjoint draws
-  // the probability of a mixed pair is 1000/1999. 300 pairs: sd 0.029; 4 sd tolerance.
+  // 1000 rows at 0 and 1000 at e_1: a pair is 1 apart when mixed, else 0; for independent draws
+  // the probability of a mixed pair is 2 (1/2)(1/2) = 1/2. 300 pairs: sd 0.029; 4 sd tolerance.
   Embeddings x = Embeddings::Zero(2000, 4);
   x.col(0).tail(1000).setOnes();
   double sum = 0.0;
@@ -277,16 +311,17 @@ TEST(GenerationMetricsDiversity, TwoPointSetGivesTheFractionOfMixedPairs) {
     std::mt19937_64 rng(ReplicationSeed(3, r));
     sum += Diversity(x, rng);
   }
-  EXPECT_NEAR(sum / 10, 1000.0 / 1999.0, 4 * 0.029 / std::sqrt(10.0));
+  EXPECT_NEAR(sum / 10, 0.5, 4 * 0.029 / std::sqrt(10.0));
 }
 
-TEST(GenerationMetricsDiversity, TooSmallSetIsRejected) {
+TEST(GenerationMetricsDiversity, NeedsMoreSamplesThanPairs) {
   std::mt19937_64 rng(1);
-  const std::string message = InvalidArgumentMessage([&] { Diversity(Gaussian(599, 4, 1), rng); });
-  EXPECT_NE(message.find("at least 600 motion embeddings, got 599"), std::string::npos) << message;
+  const std::string message = InvalidArgumentMessage([&] { Diversity(Gaussian(300, 4, 1), rng); });
+  EXPECT_NE(message.find("need more than 300 motion embeddings, got 300"), std::string::npos) << message;
+  EXPECT_GT(Diversity(Gaussian(301, 4, 1), rng), 0.0);
   DiversityOptions small;
   small.pairs = 10;
-  EXPECT_GT(Diversity(Gaussian(20, 4, 1), rng, small), 0.0);
+  EXPECT_GT(Diversity(Gaussian(11, 4, 1), rng, small), 0.0);
 }
 
 std::vector<Embeddings> SimplexGroups(int texts, int samples, const std::vector<double>& scales) {
@@ -296,12 +331,17 @@ std::vector<Embeddings> SimplexGroups(int texts, int samples, const std::vector<
   return groups;
 }
 
-TEST(GenerationMetricsMultiModality, KnownGroupsGiveTheirMeanSpread) {
-  // Group t: 30 rows s_t e_i, pairwise s_t sqrt 2 apart. s alternates 1, 3 over 100 texts:
-  // MultiModality = 2 sqrt 2 exactly (all 100 texts are used, each with 10 pairs).
-  const std::vector<Embeddings> groups = SimplexGroups(100, 30, {1.0, 3.0});
-  std::mt19937_64 rng(2);
-  EXPECT_NEAR(MultiModality(groups, rng), 2.0 * std::sqrt(2.0), 1e-12);
+TEST(GenerationMetricsMultiModality, KnownGroupsGiveTheirMeanSpreadExceptForSelfPairs) {
+  // Group t: 30 rows e_i, pairwise sqrt 2 apart; 100 texts, all used, each with 10 pairs from two
+  // independent draws: MultiModality = sqrt 2 (1000 - s) / 1000 with s the self-pairs, replayed
+  // (the texts' order is drawn first, then each text's two draws).
+  const std::vector<Embeddings> groups = SimplexGroups(100, 30, {1.0});
+  std::mt19937_64 rng(2), replay(2);
+  RandomPermutation(100, replay);
+  int self = 0;
+  for (int t = 0; t < 100; ++t) self += SelfPairs(30, 10, replay);
+  EXPECT_GT(self, 0);
+  EXPECT_NEAR(MultiModality(groups, rng), std::sqrt(2.0) * (1000 - self) / 1000.0, 1e-12);
 }
 
 TEST(GenerationMetricsMultiModality, ChoosesTextsAtRandomWhenGivenMore) {
@@ -320,15 +360,17 @@ TEST(GenerationMetricsMultiModality, ShapesAreConfigurableAndValidated) {
   options.texts = 5;
   options.samples_per_text = 4;
   options.pairs_per_text = 2;
-  EXPECT_NEAR(MultiModality(SimplexGroups(5, 4, {2.0}), rng, options), 2.0 * std::sqrt(2.0), 1e-12);
+  const double spread = MultiModality(SimplexGroups(5, 4, {2.0}), rng, options);
+  EXPECT_GT(spread, 0.0);
+  EXPECT_LE(spread, 2.0 * std::sqrt(2.0) + 1e-12);
 
   std::string message = InvalidArgumentMessage([&] { MultiModality(SimplexGroups(99, 30, {1.0}), rng); });
   EXPECT_NE(message.find("needs 100 texts with 30 generations each, got 99"), std::string::npos) << message;
   message = InvalidArgumentMessage([&] { MultiModality(SimplexGroups(100, 29, {1.0}), rng); });
   EXPECT_NE(message.find("text 0 has 29 x 29 embeddings, expected 30"), std::string::npos) << message;
-  options.pairs_per_text = 3;
+  options.pairs_per_text = 4;
   message = InvalidArgumentMessage([&] { MultiModality(SimplexGroups(5, 4, {1.0}), rng, options); });
-  EXPECT_NE(message.find("need at least 6 samples per text"), std::string::npos) << message;
+  EXPECT_NE(message.find("need more than 4 samples per text"), std::string::npos) << message;
 }
 
 // --- Replications and the confidence interval ---------------------------------------------------

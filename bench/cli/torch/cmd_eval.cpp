@@ -20,7 +20,11 @@
 // --mm-samples S files 0.npy..(S-1).npy (only those are read), and there must be at least
 // --mm-texts T such directories (T of them are drawn per replication when there are more);
 // fewer is an InputError naming the directory and the counts. Without multimodal/ the column is
-// left out ("--"). --mm-pairs P (2 P <= S) pairs per caption.
+// left out ("--"). --mm-pairs P (P < S) pairs per caption.
+// The protocol (bench/tables/torch/generation_harness.h): FID of both rows against the split's
+// motions cropped once; each replication re-crops the real motions (Ground-Truth) and the
+// generated ones (the method). The table records what ran (pairs, Diversity pairs, MultiModality
+// sizes) and marks where it falls short of the reference protocol.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -31,7 +35,7 @@
 #include "bench/cli/commands.h"
 #include "bench/metrics/physics_artifacts.h"
 #include "bench/tables/generation_table.h"
-#include "methods/evaluator/evaluation.h"
+#include "bench/tables/torch/generation_harness.h"
 #include "methods/evaluator/evaluator.h"
 #include "methods/motion/features.h"
 #include "sim/util/atomic_file.h"
@@ -105,9 +109,9 @@ std::optional<RepeatedGenerations> LoadRepeatedGenerations(const std::string& mo
 
 void RunEvalGen(const EvalGenArgs& args) {
   if (args.multimodality.texts < 1 || args.multimodality.pairs_per_text < 1 ||
-      args.multimodality.samples_per_text < 2 * args.multimodality.pairs_per_text) {
+      args.multimodality.samples_per_text <= args.multimodality.pairs_per_text) {
     ThrowInputError("--mm-texts/--mm-samples/--mm-pairs", 0,
-                    "expected texts >= 1, pairs >= 1 and samples >= 2 x pairs, got " + std::to_string(args.multimodality.texts) + ", " +
+                    "expected texts >= 1, pairs >= 1 and samples > pairs, got " + std::to_string(args.multimodality.texts) + ", " +
                         std::to_string(args.multimodality.samples_per_text) + ", " + std::to_string(args.multimodality.pairs_per_text));
   }
   evaluator::Evaluator::SetThreads(args.threads);
@@ -139,9 +143,8 @@ void RunEvalGen(const EvalGenArgs& args) {
     features.push_back(&clip.features);
     clips.push_back(&clip);
   }
-  std::fprintf(stderr, "eval gen: encoding %zu generated motions\n", clips.size());
+  std::fprintf(stderr, "eval gen: encoding %zu captions (their motions: re-cropped each replication)\n", clips.size());
   const Eigen::MatrixXd text = model.EncodeTexts(captions);
-  const Eigen::MatrixXd motion = model.EncodeMotions(features);
   std::vector<Eigen::MatrixXd> multimodality_groups;
   if (const std::optional<RepeatedGenerations> repeated = LoadRepeatedGenerations(args.motions, generated, args.multimodality)) {
     std::vector<const motion::Features*> samples;
@@ -158,28 +161,27 @@ void RunEvalGen(const EvalGenArgs& args) {
   } else {
     std::fprintf(stderr, "eval gen: no %s/multimodal/: MultiModality left out\n", args.motions.c_str());
   }
-  std::fprintf(stderr, "eval gen: encoding the %s and train splits\n", args.split.c_str());
-  const evaluator::EncodedSplit real = evaluator::EncodeSplit(model, dataset, args.split);
-  const evaluator::EncodedSplit train = evaluator::EncodeSplit(model, dataset, "train");
+  std::fprintf(stderr, "eval gen: encoding the %s split\n", args.split.c_str());
+  const tables::EncodedSplit real = tables::EncodeSplit(model, dataset, args.split);
 
   std::vector<const motion::MotionClip*> real_clips;
   for (const std::string& id : real.clip_ids) real_clips.push_back(dataset.Find(id));
-  tables::GenerationTableRow ground_truth{"Ground-Truth", evaluator::GroundTruthMetrics(real, train.motion, args.seed, args.replications),
+  tables::GenerationTableRow ground_truth{"Ground-Truth", tables::GroundTruthMetrics(model, real, args.seed, args.replications),
                                           PooledArtifacts(real_clips)};
   const std::string name = args.name.empty() ? std::filesystem::path(args.motions).filename().string() : args.name;
-  tables::GenerationTableRow method{name, evaluator::MatchedMetrics(text, motion, real.motion, args.seed, args.replications,
-                                                              multimodality_groups, args.multimodality),
+  tables::GenerationTableRow method{name, tables::MethodMetrics(model, real, text, features, args.seed, args.replications,
+                                                                multimodality_groups, args.multimodality),
                                     PooledArtifacts(clips)};
 
   tables::GenerationTable table;
   table.title = "Generation metrics: " + std::to_string(clips.size()) + " motions vs the " + args.split + " split of " + args.dataset +
-                " (evaluator " + model.Describe() + "; Ground-Truth FID against the train split)";
+                " (evaluator " + model.Describe() + "; FID of every row against the " + args.split + " split's motions cropped once)";
   table.rows = {ground_truth, method};
   std::filesystem::create_directories(args.out);
   WriteFileAtomically(args.out + "/table1.json", tables::GenerationTableJsonText(table));
   WriteFileAtomically(args.out + "/table1.md", tables::GenerationTableMarkdown(table));
   for (const tables::GenerationTableRow& row : table.rows) {
-    std::printf("%s: %s | Penetrate %.3f mm | Float %.3f mm | Skate %.3f mm/frame\n", row.method.c_str(), evaluator::RowText(row.metrics).c_str(),
+    std::printf("%s: %s | Penetrate %.3f mm | Float %.3f mm | Skate %.3f mm/frame\n", row.method.c_str(), tables::RowText(row.metrics).c_str(),
                 row.physics->penetrate_mm, row.physics->float_mm, row.physics->skate_mm);
   }
   std::printf("written %s/table1.json and %s/table1.md\n", args.out.c_str(), args.out.c_str());

@@ -18,7 +18,8 @@
 #include "bench/cli/commands.h"
 #include "bench/cli/torch/training_cli.h"
 #include "bench/tables/generation_table.h"
-#include "methods/evaluator/evaluation.h"
+#include "bench/tables/torch/evaluator_checks.h"
+#include "bench/tables/torch/generation_harness.h"
 #include "methods/evaluator/evaluator.h"
 #include "methods/motion/npy.h"
 #include "sim/util/atomic_file.h"
@@ -87,16 +88,16 @@ void RunScore(const ScoreArgs& args) {
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   const evaluator::Evaluator model = evaluator::Evaluator::Load(args.evaluator, vectors, dataset.mean, dataset.std);
   std::fprintf(stderr, "evaluator: %s\n", model.Describe().c_str());
-  const evaluator::EncodedSplit test = evaluator::EncodeSplit(model, dataset, args.split);
-  const evaluator::EncodedSplit train = evaluator::EncodeSplit(model, dataset, "train");
-  const tables::GenerationMetrics row = evaluator::GroundTruthMetrics(test, train.motion, args.seed, args.replications);
+  const tables::EncodedSplit test = tables::EncodeSplit(model, dataset, args.split);
+  const tables::GenerationMetrics row = tables::GroundTruthMetrics(model, test, args.seed, args.replications);
   tables::GenerationTable table;
-  table.title = "Ground-Truth of " + args.dataset + " (" + args.split + " split vs train; evaluator " + model.Describe() + ")";
+  table.title = "Ground-Truth of " + args.dataset + " (" + args.split + " split re-cropped, FID against its motions cropped once; evaluator " +
+                model.Describe() + ")";
   table.rows.push_back({"Ground-Truth", row, std::nullopt});
   if (!args.out.empty()) {
     std::filesystem::create_directories(args.out);
     WriteEmbeddings(args.out + "/text_embeddings.npy", test.text);
-    WriteEmbeddings(args.out + "/motion_embeddings.npy", test.motion);
+    WriteEmbeddings(args.out + "/motion_embeddings.npy", test.reference_motion);
     std::string pairs = "# text row, motion row, clip id, caption index\n";
     for (size_t i = 0; i < test.pair_clip.size(); ++i) {
       pairs += std::to_string(i) + " " + std::to_string(test.pair_motion[i]) + " " + test.clip_ids[static_cast<size_t>(test.pair_clip[i])] +
@@ -110,8 +111,7 @@ void RunScore(const ScoreArgs& args) {
     std::printf("%s", tables::GenerationTableJsonText(table).c_str());
     return;
   }
-  std::printf("Ground-Truth (%s split, %zu clips; FID against the train split's %lld motions):\n%s\n", args.split.c_str(),
-              test.clip_ids.size(), static_cast<long long>(train.motion.rows()), evaluator::RowText(row).c_str());
+  std::printf("Ground-Truth (%s split, %zu clips):\n%s\n", args.split.c_str(), test.clip_ids.size(), tables::RowText(row).c_str());
 }
 
 struct CheckArgs {
@@ -129,7 +129,7 @@ void RunCheck(const CheckArgs& args) {
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   const evaluator::Evaluator model = evaluator::Evaluator::Load(args.evaluator, vectors, dataset.mean, dataset.std);
   std::fprintf(stderr, "evaluator: %s\n", model.Describe().c_str());
-  const evaluator::EvaluatorChecks checks = evaluator::RunEvaluatorChecks(model, dataset, args.split, args.seed, args.replications);
+  const tables::EvaluatorChecks checks = tables::RunEvaluatorChecks(model, dataset, args.split, args.seed, args.replications);
   std::printf("%s", checks.report.c_str());
   if (!checks.passed) SetExitCode(1);
 }

@@ -1,4 +1,4 @@
-#include "methods/evaluator/evaluation.h"
+#include "bench/tables/torch/evaluator_checks.h"
 
 #include <algorithm>
 #include <cctype>
@@ -10,11 +10,13 @@
 #include <set>
 #include <sstream>
 
+#include "methods/evaluator/inputs.h"
 #include "methods/motion/corpus_grammar.h"
-#include "sim/util/error.h"
 
-namespace rfb::evaluator {
+namespace rfb::tables {
 namespace {
+
+using evaluator::Evaluator;
 
 std::string Format(const char* format, ...) __attribute__((format(printf, 1, 2)));
 std::string Format(const char* format, ...) {
@@ -34,7 +36,7 @@ Eigen::MatrixXd Rows(const Eigen::MatrixXd& m, const std::vector<int>& rows) {
   return out;
 }
 
-// One caption per clip (replication-dependent): rows of split.text and split.motion.
+// One caption per clip: rows of split.text and of split.reference_motion.
 void DrawPairs(const EncodedSplit& split, std::mt19937_64& rng, std::vector<int>* text_rows, std::vector<int>* motion_rows) {
   text_rows->clear();
   motion_rows->clear();
@@ -105,89 +107,8 @@ std::string ReplaceWords(const std::string& text, const std::map<std::string, st
 std::string CI(const metrics::MeanCI& m, int digits = 3) { return Format("%.*f ± %.*f", digits, m.mean, digits, m.ci95); }
 
 
+
 }  // namespace
-
-int DiversityPairs(Eigen::Index samples) { return static_cast<int>(std::min<Eigen::Index>(300, samples / 2)); }
-
-EncodedSplit EncodeSplit(const Evaluator& evaluator, const motion::Dataset& dataset, const std::string& split) {
-  auto it = dataset.splits.find(split);
-  if (it == dataset.splits.end()) ThrowInputError(dataset.root + "/" + split + ".txt", 0, "no such split");
-  const double fps = dataset.skeleton ? dataset.skeleton->fps : 20.0;
-  EncodedSplit out;
-  std::vector<MatrixRXf> motions;
-  std::vector<TextInput> texts;
-  for (const std::string& id : it->second) {
-    const motion::MotionClip* clip = dataset.Find(id);
-    if (!clip || clip->features.rows() == 0) ThrowInputError(dataset.root + "/new_joint_vecs/" + id + ".npy", 0, "clip of the split without features");
-    if (clip->captions.empty()) ThrowInputError(dataset.root + "/texts/" + id + ".txt", 0, "clip of the split without captions");
-    std::vector<int> pairs;
-    std::map<std::pair<int, int>, int> crops;  // (begin, end) -> motion row
-    for (size_t c = 0; c < clip->captions.size(); ++c) {
-      const auto [begin, end] = motion::CaptionFrameRange(clip->captions[c], static_cast<int>(clip->features.rows()), fps);
-      if (end - begin < 2 * kFramesPerStep) continue;
-      auto [slot, fresh] = crops.emplace(std::make_pair(begin, end), static_cast<int>(motions.size()));
-      if (fresh) {
-        const motion::Features crop = clip->features.middleRows(begin, end - begin);
-        motions.push_back(MakeMotionInput(crop, evaluator.mean(), evaluator.std(), dataset.root + "/new_joint_vecs/" + id + ".npy"));
-      }
-      pairs.push_back(static_cast<int>(texts.size()));
-      texts.push_back(MakeTextInput(clip->captions[c].tokens, evaluator.word_vectors()));
-      out.pair_clip.push_back(static_cast<int>(out.clip_ids.size()));
-      out.pair_caption.push_back(static_cast<int>(c));
-      out.pair_motion.push_back(slot->second);
-    }
-    if (pairs.empty()) continue;
-    out.clip_ids.push_back(id);
-    out.clip_pairs.push_back(std::move(pairs));
-  }
-  out.motion = evaluator.EncodeMotionInputs(motions);
-  out.text = evaluator.EncodeTextInputs(texts);
-  return out;
-}
-
-tables::GenerationMetrics GroundTruthMetrics(const EncodedSplit& split, const Eigen::MatrixXd& reference_motion, std::uint64_t seed,
-                                             int replications) {
-  tables::GenerationMetricOptions options;
-  options.replications = replications;
-  options.seed = seed;
-  options.diversity.pairs = DiversityPairs(static_cast<Eigen::Index>(split.clip_ids.size()));
-  return tables::EvaluateGeneration(
-      [&](int replication) {
-        // The caption draw has its own stream, apart from the metrics' draws.
-        std::mt19937_64 rng(metrics::ReplicationSeed(seed ^ 0xca97105ull, replication));
-        std::vector<int> text_rows, motion_rows;
-        DrawPairs(split, rng, &text_rows, &motion_rows);
-        tables::GenerationEmbeddings e;
-        e.text = Rows(split.text, text_rows);
-        e.generated = Rows(split.motion, motion_rows);
-        e.real = reference_motion;
-        return e;
-      },
-      options);
-}
-
-tables::GenerationMetrics MatchedMetrics(const Eigen::MatrixXd& text, const Eigen::MatrixXd& motion,
-                                         const Eigen::MatrixXd& reference_motion, std::uint64_t seed, int replications,
-                                         const std::vector<Eigen::MatrixXd>& multimodality,
-                                         const metrics::MultiModalityOptions& multimodality_options) {
-  tables::GenerationMetricOptions options;
-  options.replications = replications;
-  options.seed = seed;
-  options.diversity.pairs = DiversityPairs(motion.rows());
-  options.multimodality = multimodality_options;
-  tables::GenerationEmbeddings e;
-  e.text = text;
-  e.generated = motion;
-  e.real = reference_motion;
-  e.multimodality = multimodality;
-  return tables::EvaluateGeneration(e, options);
-}
-
-std::string RowText(const tables::GenerationMetrics& row) {
-  return "Top1 " + CI(row.top1) + " | Top2 " + CI(row.top2) + " | Top3 " + CI(row.top3) + " | FID " + CI(row.fid, 4) + " | MM-Dist " +
-         CI(row.mm_dist) + " | Div " + CI(row.diversity) + (row.multimodality ? " | MModality " + CI(*row.multimodality) : std::string()) +
-         Format(" (%d samples, %d replications)", row.samples, row.replications);
-}
 
 std::optional<motion::Caption> HeldOutParaphrase(const motion::Caption& caption) {
   motion::Caption out = caption;
@@ -215,7 +136,7 @@ motion::Features AddFeatureNoise(const motion::Features& features, const Eigen::
   motion::Features out = features;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);  // test input only: its exact draws do not matter across libraries
-  const int columns = MotionInputDim(static_cast<int>(features.cols()));
+  const int columns = evaluator::MotionInputDim(static_cast<int>(features.cols()));
   for (Eigen::Index t = 0; t < out.rows(); ++t) {
     for (int c = 0; c < columns; ++c) out(t, c) += sigma * std(c) * normal(rng);
   }
@@ -228,8 +149,8 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
   std::ostringstream report;
   const EncodedSplit split = EncodeSplit(evaluator, dataset, split_name);
   const EncodedSplit train = EncodeSplit(evaluator, dataset, "train");
-  checks.ground_truth = GroundTruthMetrics(split, train.motion, seed, replications);
-  report << "Ground-Truth (" << split_name << ", FID against train): " << RowText(checks.ground_truth) << "\n";
+  checks.ground_truth = GroundTruthMetrics(evaluator, split, seed, replications);
+  report << "Ground-Truth (" << split_name << " re-cropped, FID against its motions cropped once): " << RowText(checks.ground_truth) << "\n";
 
   // Shuffled: every caption against another clip's motion.
   const std::vector<metrics::MeanCI> shuffled = metrics::Replicate(replications, seed + 1, [&](std::mt19937_64& rng) {
@@ -238,30 +159,30 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
     const std::vector<int> order = metrics::RandomPermutation(static_cast<int>(motion_rows.size()), rng);
     std::vector<int> permuted;
     for (int i : order) permuted.push_back(motion_rows[static_cast<size_t>(i)]);
-    return Concat(metrics::RPrecisionAndMMDist(Rows(split.text, text_rows), Rows(split.motion, permuted), rng));
+    return Concat(metrics::RPrecisionAndMMDist(Rows(split.text, text_rows), Rows(split.reference_motion, permuted), rng));
   });
   checks.shuffled_top1 = shuffled[0];
   checks.shuffled_top3 = shuffled[2];
   report << "Shuffled captions: Top1 " << CI(shuffled[0]) << " (chance 1/32 = 0.031), Top3 " << CI(shuffled[2]) << " (chance 3/32 = 0.094)\n";
 
-  // The finite-sample floor of FID(test vs train): FID between a random subset of the train
-  // motions of the test split's size and the rest of the train motions (same distribution),
-  // over 10 random subsets (mean and largest).
+  // How far the split is from train: FID(split, train), and the finite-sample floor of that
+  // comparison: FID between a random subset of the train motions of the split's size and the
+  // rest of the train motions (same distribution), over 10 random subsets (mean and largest).
   {
+    checks.fid_split_train = metrics::Fid(split.reference_motion, train.reference_motion);
     std::vector<double> floors;
+    const int train_rows = static_cast<int>(train.reference_motion.rows());
+    const int n = std::min(static_cast<int>(split.reference_motion.rows()), train_rows / 2);
     for (int r = 0; r < 10; ++r) {
       std::mt19937_64 rng(metrics::ReplicationSeed(seed ^ 0xf100full, r));
-      const std::vector<int> order = metrics::RandomPermutation(static_cast<int>(train.motion.rows()), rng);
-      const size_t n = std::min(split.clip_ids.size(), order.size() / 2);
-      const std::vector<int> a(order.begin(), order.begin() + static_cast<long>(n)), b(order.begin() + static_cast<long>(n), order.end());
-      floors.push_back(metrics::Fid(Rows(train.motion, a), Rows(train.motion, b)));
+      const std::vector<int> order = metrics::RandomPermutation(train_rows, rng);
+      const std::vector<int> a(order.begin(), order.begin() + n), b(order.begin() + n, order.end());
+      floors.push_back(metrics::Fid(Rows(train.reference_motion, a), Rows(train.reference_motion, b)));
     }
     checks.fid_floor = metrics::MeanWithCI(floors).mean;
     checks.fid_floor_max = *std::max_element(floors.begin(), floors.end());
-    report << Format("FID floor (%zu train motions vs the other %lld, same distribution; 10 random subsets): mean %.4f, largest %.4f\n",
-                     std::min(split.clip_ids.size(), static_cast<size_t>(train.motion.rows() / 2)),
-                     static_cast<long long>(train.motion.rows()) - static_cast<long long>(std::min(split.clip_ids.size(), static_cast<size_t>(train.motion.rows() / 2))),
-                     checks.fid_floor, checks.fid_floor_max);
+    report << Format("FID(%s vs train) %.4f; its floor (%d train motions vs the other %d, same distribution; 10 random subsets): mean %.4f, largest %.4f\n",
+                     split_name.c_str(), checks.fid_split_train, n, train_rows - n, checks.fid_floor, checks.fid_floor_max);
   }
 
   // Noise: FID of the split's motions with noise against the same motions clean.
@@ -317,7 +238,7 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
     std::vector<const std::vector<motion::CaptionToken>*> a, b;
     for (const auto& c : originals) a.push_back(&c.tokens);
     for (const auto& c : paraphrases) b.push_back(&c.tokens);
-    const Eigen::MatrixXd motion = Rows(split.motion, motion_rows);
+    const Eigen::MatrixXd motion = Rows(split.reference_motion, motion_rows);
     const Eigen::MatrixXd text_a = evaluator.EncodeTexts(a), text_b = evaluator.EncodeTexts(b);
     // The same shuffles for both (same seed), so the difference is the wording alone.
     const auto orig = metrics::Replicate(replications, seed + 2, [&](std::mt19937_64& rng) { return Concat(metrics::RPrecisionAndMMDist(text_a, motion, rng)); });
@@ -354,4 +275,4 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
   return checks;
 }
 
-}  // namespace rfb::evaluator
+}  // namespace rfb::tables

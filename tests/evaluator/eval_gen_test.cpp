@@ -1,5 +1,7 @@
-// rfb eval gen's MultiModality: repeated generations in --motions/multimodal/<id>/<k>.npy,
-// embedded by the committed evaluator. The "generated" motions are the test split's real ones,
+// rfb eval gen on the test split of a small corpus, with the committed evaluator: its protocol
+// (FID against the split's own motions for every row, redrawn crops, ties at chance), and
+// MultiModality from repeated generations in --motions/multimodal/<id>/<k>.npy.
+// For MultiModality The "generated" motions are the test split's real ones,
 // their repeats noisy copies (feature noise in units of the feature std, a seed per copy):
 // identical copies score 0, and the score grows with the noise. Too few repeats or captions is
 // an InputError (exit code 2) naming multimodal/.
@@ -11,7 +13,7 @@
 #include <sstream>
 
 #include "bench/tables/generation_table.h"
-#include "methods/evaluator/evaluation.h"
+#include "bench/tables/torch/evaluator_checks.h"
 #include "methods/motion/corpus.h"
 #include "methods/motion/dataset.h"
 #include "methods/motion/npy.h"
@@ -20,10 +22,12 @@
 namespace rfb::evaluator {
 namespace {
 
+using tables::AddFeatureNoise;
+
 namespace fs = std::filesystem;
 
 constexpr int kTexts = 10;    // --mm-texts for the small set
-constexpr int kSamples = 20;  // --mm-samples (10 disjoint pairs need 20)
+constexpr int kSamples = 20;  // --mm-samples
 
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
@@ -68,7 +72,9 @@ class EvalGenMultiModality : public ::testing::Test {
   }
 
   // Runs rfb eval gen on `motions` with the small MultiModality setting; the method's row.
-  tables::GenerationTableRow EvalGen(const std::string& motions) {
+  tables::GenerationTableRow EvalGen(const std::string& motions) { return EvalGenTable(motions).rows.back(); }
+
+  tables::GenerationTable EvalGenTable(const std::string& motions) {
     const std::string out = motions + "_out";
     const test::CliResult result = test::RunCli("eval gen --dataset " + dir_ + "/corpus --motions " + motions +
                                                 " --out " + out + " --replications 5 --mm-texts " +
@@ -78,7 +84,7 @@ class EvalGenMultiModality : public ::testing::Test {
     const tables::GenerationTable table = tables::GenerationTableFromJsonText(ReadText(out + "/table1.json"));
     EXPECT_EQ(table.rows.size(), 2u);
     EXPECT_FALSE(table.rows.front().metrics.multimodality.has_value());  // Ground-Truth has no repeats
-    return table.rows.back();
+    return table;
   }
 
   std::string dir_;
@@ -101,6 +107,37 @@ TEST_F(EvalGenMultiModality, ZeroForIdenticalRepeatsAndGrowsWithNoise) {
   EXPECT_EQ(scores[0], 0.0);
   EXPECT_GT(scores[1], 0.0);
   EXPECT_GT(scores[2], scores[1]);
+}
+
+TEST_F(EvalGenMultiModality, OneMotionForEveryCaptionScoresChanceAndBothFidsHaveASpread) {
+  // A "generator" that emits the first test clip for every caption: R-Precision at chance (1/32
+  // per replication; ties are no hits), far below the Ground-Truth row; FID against the same
+  // reference as the Ground-Truth row, far above it; both FIDs with a spread over replications
+  // (fresh crops), and the protocol of each row recorded.
+  const std::string motions = dir_ + "/one_motion";
+  fs::create_directories(motions + "/new_joint_vecs");
+  const std::vector<std::string>& ids = dataset_.splits.at("test");
+  for (const std::string& id : ids) WriteFeatures(motions + "/new_joint_vecs/" + id + ".npy", dataset_.Find(ids.front())->features);
+  const tables::GenerationTable table = EvalGenTable(motions);
+  const tables::GenerationMetrics& gt = table.rows.front().metrics;
+  const tables::GenerationMetrics& one = table.rows.back().metrics;
+  std::printf("Ground-Truth top1 %.3f FID %.4f ± %.4f; one motion top1 %.3f ± %.3f FID %.3f ± %.3f\n", gt.top1.mean, gt.fid.mean,
+              gt.fid.ci95, one.top1.mean, one.top1.ci95, one.fid.mean, one.fid.ci95);
+  EXPECT_GT(gt.top1.mean, 0.5);
+  EXPECT_LT(one.top1.mean, 1.0 / 32.0 + 0.06);  // 32 pairs x 5 replications: sd of the mean 0.014
+  EXPECT_LT(one.top3.mean, 3.0 / 32.0 + 0.1);
+  EXPECT_GT(gt.fid.ci95, 0.0);
+  EXPECT_GT(one.fid.ci95, 0.0);
+  EXPECT_GT(one.fid.mean, 10.0 * gt.fid.mean);
+  EXPECT_EQ(gt.protocol.fid_reference_samples, one.protocol.fid_reference_samples);
+  EXPECT_EQ(gt.protocol.replications, 5);
+  EXPECT_EQ(one.protocol.samples, static_cast<int>(ids.size()));
+  EXPECT_EQ(one.protocol.r_precision_pairs, 32);
+  EXPECT_EQ(one.protocol.diversity_pairs, static_cast<int>(ids.size()) - 1);  // a 45-clip split: fewer than 300
+  const std::string markdown = ReadText(motions + "_out/table1.md");
+  EXPECT_NE(markdown.find("one_motion †"), std::string::npos) << markdown;
+  EXPECT_NE(markdown.find("Diversity over 44 pairs (protocol: 300)"), std::string::npos) << markdown;
+  EXPECT_NE(markdown.find("5 replications (protocol: 20)"), std::string::npos) << markdown;
 }
 
 TEST_F(EvalGenMultiModality, NoMultimodalDirectoryLeavesTheColumnOut) {

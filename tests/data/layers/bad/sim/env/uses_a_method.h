@@ -1,0 +1,3 @@
+// Fixture of the layer check: sim/ must not include methods/.
+#pragma once
+#include "methods/motion/dataset.h"
