@@ -191,6 +191,7 @@ class BulletSimulator final : public Simulator {
   VecX qvel() const override;
   BodyState body_state(int body) const override;
   std::vector<GroundContact> ground_contacts() const override;
+  VecX applied_joint_forces() const override { return applied_; }
   double mechanical_energy() const override;
 
   SimState SaveState() const override;
@@ -235,6 +236,7 @@ class BulletSimulator final : public Simulator {
   double time_ = 0.0;
   Vec3 gravity_ = Vec3::Zero();
   VecX tau_;
+  VecX applied_;        // the command's part of the joint torques fed to the multibodies (model layout)
   bool tau_finite_ = true;
   StepStatus failed_ = StepStatus::kOk;
 
@@ -272,6 +274,7 @@ BulletSimulator::BulletSimulator(const RobotModel& model, const SimulatorOptions
   gravity_ = options.gravity ? model_.options.gravity : Vec3::Zero();
   plan_ = bullet::BuildMultibodyPlan(model_, options.fixed_base);
   tau_ = VecX::Zero(model_.nv());
+  applied_ = VecX::Zero(model_.nv());
 
   btDefaultCollisionConstructionInfo construction;
   construction.m_customCollisionAlgorithmMaxElementSize = bullet::PlaneContactAlgorithmSize();
@@ -555,6 +558,7 @@ void BulletSimulator::Reset(const VecX& qpos, const VecX& qvel) {
   for (Tree& tree : trees_) SetTreeState(tree, qpos, qvel);
   time_ = 0.0;
   tau_.setZero();  // a new episode starts without a command (as the MuJoCo backend does)
+  applied_.setZero();
   tau_finite_ = true;
   failed_ = qpos.allFinite() && qvel.allFinite() ? StepStatus::kOk : StepStatus::kNonFinite;
   ClearContacts();
@@ -808,6 +812,7 @@ StepStatus BulletSimulator::CheckState() const {
 // Joint torques of the command plus the passive ones at the multibody's current state:
 // damping -d qdot (with the Euler step this is the explicit half of implicit damping, the rest
 // is in K) and springs -k (q - springref).
+// What the multibody then holds, less those passive terms, is read back into applied_.
 void BulletSimulator::AddJointForces(Tree& tree) {
   btMultiBody& mb = *tree.mb;
   const btScalar* v = mb.getVelocityVector();
@@ -816,10 +821,17 @@ void BulletSimulator::AddJointForces(Tree& tree) {
     if (jm.type == JointType::kBall) {
       const Vec3 t = jm.link_in_body.conjugate() * Vec3(tau_.segment<3>(jnt.dof_address));
       for (int k = 0; k < 3; ++k) mb.addJointTorqueMultiDof(jm.link, k, t[k] - jnt.damping * v[jm.dof + k]);
+      const btScalar* fed = mb.getJointTorqueMultiDof(jm.link);
+      Vec3 command;
+      for (int k = 0; k < 3; ++k) command[k] = fed[k] + jnt.damping * v[jm.dof + k];
+      applied_.segment<3>(jnt.dof_address) = jm.link_in_body * command;
     } else {
-      double t = tau_[jnt.dof_address] - jnt.damping * v[jm.dof];
-      if (jnt.stiffness != 0.0) t -= jnt.stiffness * (mb.getJointPos(jm.link) + jnt.ref - jnt.springref);
+      const double damping = jnt.damping * v[jm.dof];
+      const double spring = jnt.stiffness != 0.0 ? jnt.stiffness * (mb.getJointPos(jm.link) + jnt.ref - jnt.springref) : 0.0;
+      double t = tau_[jnt.dof_address] - damping;
+      if (jnt.stiffness != 0.0) t -= spring;
       mb.addJointTorqueMultiDof(jm.link, 0, t);
+      applied_[jnt.dof_address] = mb.getJointTorqueMultiDof(jm.link)[0] + damping + spring;
     }
   }
 }

@@ -149,14 +149,51 @@ const VecX& PdController::ComputeTorques(const VecX& qpos, const VecX& qvel, con
   return tau_;
 }
 
-StepStatus StepWithPd(Simulator& sim, PdController& pd, const VecX& target, int decimation) {
+StepStatus StepWithPd(Simulator& sim, PdController& pd, const VecX& target, int decimation, AppliedEffortMonitor* applied) {
   if (decimation < 1) throw std::invalid_argument("StepWithPd: decimation must be >= 1");
   for (int k = 0; k < decimation; ++k) {
     sim.SetJointTorques(pd.ComputeTorques(sim.qpos(), sim.qvel(), target));
     const StepStatus status = sim.Step(1);
     if (status != StepStatus::kOk) return status;
+    if (applied) applied->Record(sim.applied_joint_forces());
   }
   return StepStatus::kOk;
+}
+
+AppliedEffortMonitor::AppliedEffortMonitor(const RobotModel& model, const std::vector<int>& joints)
+    : actuated_dof_(model.nv(), 0) {
+  for (int j : joints) {
+    const Joint& joint = model.joints.at(j);
+    Limit l{j, joint.dof_address, 0.0, 0.0};
+    ModelEffortRange(model, j, &l.lo, &l.hi);
+    limits_.push_back(l);
+    actuated_dof_[joint.dof_address] = 1;
+  }
+}
+
+void AppliedEffortMonitor::Record(const VecX& applied) {
+  if (applied.size() != static_cast<Eigen::Index>(actuated_dof_.size()))
+    throw std::invalid_argument("AppliedEffortMonitor: " + std::to_string(applied.size()) + " forces, the model has nv = " +
+                                std::to_string(actuated_dof_.size()));
+  constexpr double kSlack = 1e-9;  // relative: Bullet's read-back passes through a sum with the passive terms
+  ++stats_.steps;
+  for (const Limit& l : limits_) {
+    const double t = applied[l.dof];
+    double ratio = 0.0;
+    if (t > 0.0 && std::isfinite(l.hi)) ratio = l.hi > 0.0 ? t / l.hi : std::numeric_limits<double>::infinity();
+    if (t < 0.0 && std::isfinite(l.lo)) ratio = l.lo < 0.0 ? t / l.lo : std::numeric_limits<double>::infinity();
+    if (!std::isfinite(t) || ratio > 1.0 + kSlack) ++stats_.violations;
+    if (ratio > stats_.max_over_limit || !std::isfinite(t)) {
+      stats_.max_over_limit = std::isfinite(t) ? ratio : std::numeric_limits<double>::infinity();
+      stats_.worst_joint = l.joint;
+    }
+    stats_.max_abs = std::max(stats_.max_abs, std::abs(t));
+  }
+  for (Eigen::Index d = 0; d < applied.size(); ++d)
+    if (!actuated_dof_[d] && applied[d] != 0.0) {
+      ++stats_.unactuated_nonzero;
+      break;
+    }
 }
 
 }  // namespace rfb::sim

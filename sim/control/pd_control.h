@@ -90,8 +90,40 @@ class PdController {
   PdStatistics stats_;
 };
 
+// The generalized forces an engine reports as applied (Simulator::applied_joint_forces), checked
+// step by step against the model's effort limits (ModelEffortRange) of the actuated joints. It
+// sees what reached the dynamics, not the PD clamp's output, so it fails when an engine applies
+// more than the limit whatever the controller computed.
+struct AppliedEffortStatistics {
+  long long steps = 0;                 // Record() calls
+  long long violations = 0;            // joint-steps above the limit by more than 1e-9 (relative)
+  long long unactuated_nonzero = 0;    // steps with a nonzero force on a dof no actuator drives
+  double max_over_limit = 0.0;         // max over steps and joints of applied / limit on its side
+  double max_abs = 0.0;                // N m (or N), largest |applied| on an actuated joint
+  int worst_joint = -1;                // RobotModel joint of max_over_limit
+};
+
+class AppliedEffortMonitor {
+ public:
+  // `joints`: the actuated joints (e.g. ActuatedJoints(model) or a PdGains' joints).
+  AppliedEffortMonitor(const RobotModel& model, const std::vector<int>& joints);
+  void Record(const VecX& applied);    // size nv
+  const AppliedEffortStatistics& statistics() const { return stats_; }
+
+ private:
+  struct Limit {
+    int joint, dof;
+    double lo, hi;
+  };
+  std::vector<Limit> limits_;
+  std::vector<char> actuated_dof_;
+  AppliedEffortStatistics stats_;
+};
+
 // Holds `target` for `decimation` simulation steps, recomputing and applying the PD torques
 // before each one. Stops at the first step that does not return kOk and returns that status.
-StepStatus StepWithPd(Simulator& sim, PdController& pd, const VecX& target, int decimation = 1);
+// `applied`, when given, records what the engine applied after every step that succeeded.
+StepStatus StepWithPd(Simulator& sim, PdController& pd, const VecX& target, int decimation = 1,
+                      AppliedEffortMonitor* applied = nullptr);
 
 }  // namespace rfb::sim

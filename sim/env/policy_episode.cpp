@@ -72,6 +72,9 @@ PolicyRollout RunPolicyEpisode(const DeployPlan& plan, const RobotModel& model, 
 
   VecX observation, action, target(n + held);
   target.tail(held) = plan.held_target;
+  std::vector<int> actuated;
+  for (const PdJointGains& g : plan.gains.joints) actuated.push_back(g.joint);
+  AppliedEffortMonitor applied(model, actuated);  // what the engine applied, every simulation step
   Vec3 previous = start_pos;
   for (int k = 0; k < total; ++k) {
     context.qpos = sim->qpos();
@@ -93,13 +96,14 @@ PolicyRollout RunPolicyEpisode(const DeployPlan& plan, const RobotModel& model, 
     target.head(n) = plan.default_joint_pos + plan.action_scale.cwiseProduct(action);
 
     // StepWithPd, with the torques of the last simulation step kept for the record.
-    StepStatus status = plan.decimation > 1 ? StepWithPd(*sim, pd, target, plan.decimation - 1) : StepStatus::kOk;
+    StepStatus status = plan.decimation > 1 ? StepWithPd(*sim, pd, target, plan.decimation - 1, &applied) : StepStatus::kOk;
     VecX tau = VecX::Zero(n + held);
     if (status == StepStatus::kOk) {
       const VecX& all = pd.ComputeTorques(sim->qpos(), sim->qvel(), target);
       for (int i = 0; i < n + held; ++i) tau[i] = all[model.joints[plan.gains.joints[i].joint].dof_address];
       sim->SetJointTorques(all);
       status = sim->Step(1);
+      if (status == StepStatus::kOk) applied.Record(sim->applied_joint_forces());
     }
 
     const VecX qpos = sim->qpos(), qvel = sim->qvel();
@@ -143,6 +147,7 @@ PolicyRollout RunPolicyEpisode(const DeployPlan& plan, const RobotModel& model, 
     if (options.progress) options.progress(k + 1, total);
   }
   out.pd = pd.statistics();
+  out.applied = applied.statistics();
   out.sim_steps = static_cast<int>(out.pd.steps);  // one torque computation per simulation step
 
   if (floating && !out.qpos.empty() && out.qpos.back().allFinite()) {
@@ -200,7 +205,13 @@ std::string PolicySummaryJson(const PolicyRollout& r, const DeployPlan& plan, co
              {"torque_computations", r.pd.steps},
              {"saturated_steps", r.pd.saturated_steps},
              {"max_requested_over_limit", r.pd.max_requested_ratio},
-             {"max_applied_over_limit", r.pd.max_applied_ratio}};
+             {"max_applied_over_limit", r.pd.max_applied_ratio},
+             {"engine_applied", {{"steps", r.applied.steps},
+                                 {"limit_violations", r.applied.violations},
+                                 {"unactuated_force_steps", r.applied.unactuated_nonzero},
+                                 {"max_over_limit", r.applied.max_over_limit},
+                                 {"max_torque", r.applied.max_abs},
+                                 {"worst_joint", r.applied.worst_joint >= 0 ? model.joints[r.applied.worst_joint].name : ""}}}};
   json joints = json::array(), held = json::array();
   for (int jnt : plan.policy_joints) joints.push_back(model.joints[jnt].name);
   for (int jnt : plan.held_joints) held.push_back(model.joints[jnt].name);

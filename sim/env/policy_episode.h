@@ -49,7 +49,8 @@ struct PolicyRollout {
   EpisodeStatus status = EpisodeStatus::kCompleted;
   std::string status_detail;
   int sim_steps = 0;
-  PdStatistics pd;
+  PdStatistics pd;                     // the PD clamp's view: what was commanded
+  AppliedEffortStatistics applied;     // what the engine applied (read back), every simulation step
   double wall_seconds = 0.0;
 
   // Summary figures (root body = pelvis on the G1).

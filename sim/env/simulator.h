@@ -76,6 +76,12 @@ class Simulator {
   virtual VecX qvel() const = 0;
   virtual BodyState body_state(int body) const = 0;
   virtual std::vector<GroundContact> ground_contacts() const = 0;
+  // The actuation the engine applied in the last step, as joint-space generalized forces (size
+  // nv, model layout), read back from the engine rather than taken from the command: MuJoCo's
+  // qfrc_applied + qfrc_actuator after mj_step; Bullet's joint torques as fed to the multibody
+  // (btMultiBody::getJointTorqueMultiDof) less the passive damping and spring terms the backend
+  // adds to them. Zero after Reset until the first step; not part of SimState.
+  virtual VecX applied_joint_forces() const = 0;
   // Kinetic + gravitational potential energy, J.
   virtual double mechanical_energy() const = 0;
 

@@ -185,6 +185,7 @@ void MujocoSimulator::SetState(const VecX& qpos, const VecX& qvel) {
 
 void MujocoSimulator::Reset(const VecX& qpos, const VecX& qvel) {
   mj_resetData(m_, d_);
+  applied_ = VecX::Zero(model_.nv());
   SetState(qpos, qvel);
   ForwardKeepingQpos();
   mju_zero(d_->qacc_warmstart, m_->nv);
@@ -223,6 +224,11 @@ StepStatus MujocoSimulator::Step(int n) {
     for (int w = 0; w < 3; ++w) before[w] = d_->warning[kBadStateWarnings[w]].number;
     mj_step(m_, d_);
     derived_current_ = false;
+    // What MuJoCo applied: the generalized forces it integrated with (qfrc_applied is an input
+    // it keeps; qfrc_actuator is zero unless the compiled model has actuators).
+    for (const Segment& seg : qvel_map_)
+      for (int k = 0; k < seg.size; ++k)
+        applied_[seg.model_address + k] = d_->qfrc_applied[seg.mj_address + k] + d_->qfrc_actuator[seg.mj_address + k];
     const StepStatus status = CheckState(before);
     if (status != StepStatus::kOk) return status;
   }

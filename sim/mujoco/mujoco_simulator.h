@@ -46,6 +46,7 @@ class MujocoSimulator final : public Simulator {
   VecX qvel() const override;
   BodyState body_state(int body) const override;
   std::vector<GroundContact> ground_contacts() const override;
+  VecX applied_joint_forces() const override { return applied_; }
   double mechanical_energy() const override;
 
   SimState SaveState() const override;
@@ -74,6 +75,7 @@ class MujocoSimulator final : public Simulator {
   std::vector<int> mj_body_of_model_body_;   // -1 never (every body is written)
   int welded_root_ = -1;                      // mjModel body id of the fixed-base root, or -1
   int free_qpos_address_ = -1, free_dof_address_ = -1;  // RobotModel addresses of that free joint
+  VecX applied_;                              // qfrc_applied + qfrc_actuator of the last step, model layout
   mutable bool derived_current_ = false;      // xpos/cvel/energy match qpos/qvel
   mutable std::vector<mjtNum> qpos_scratch_;
 };
