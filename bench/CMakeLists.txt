@@ -1,4 +1,6 @@
 rfb_library(rfb_metrics DIRS metrics DEPS Eigen3::Eigen)
+# rfb_parity: the engine-parity scenarios, a Bullet-vs-MuJoCo comparison harness over sim/.
+rfb_library(rfb_parity DIRS parity DEPS rfb_engines rfb_sim)
 # rfb_tables: one harness per ablation table (rows, JSON and Markdown), on top of the metrics.
 rfb_library(rfb_tables DIRS tables DEPS rfb_metrics rfb_util nlohmann_json::nlohmann_json fmt::fmt tomlplusplus::tomlplusplus)
 
@@ -6,7 +8,7 @@ rfb_library(rfb_tables DIRS tables DEPS rfb_metrics rfb_util nlohmann_json::nloh
 # which rfb runs for them (bench/cli/commands.h says why).
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(rfb ${cli_sources})
-target_link_libraries(rfb PRIVATE rfb_sim rfb_engines rfb_motion rfb_retarget rfb_metrics rfb_tables CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt rfb_warnings)
+target_link_libraries(rfb PRIVATE rfb_sim rfb_engines rfb_parity rfb_motion rfb_retarget rfb_metrics rfb_tables CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt rfb_warnings)
 if(RFB_WITH_MUJOCO)
   target_link_libraries(rfb PRIVATE rfb_sim_mujoco)
   target_compile_definitions(rfb PRIVATE RFB_WITH_MUJOCO=1)

@@ -241,7 +241,7 @@ void RunCheck(const ModelArgs& args) {
     const sim::CompatModel compat = sim::MakeMujoco222Compatible(args.file, compat_options);
     WriteFileAtomically(args.write_compat, compat.xml);
   }
-  sim::ParityOptions parity_options;
+  sim::ModelParityOptions parity_options;
   parity_options.configurations = args.configurations;
   parity_options.seed = args.seed;
   parity_options.urdf_floating_base = args.floating_base;

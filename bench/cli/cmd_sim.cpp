@@ -1,6 +1,6 @@
 // rfb sim parity [--model FILE] [--json] [--scenario ID]... [--dt S] [--decimation N] [--quick]
 //                [--pose-from FILE]
-//     the cross-engine parity scenarios (sim/env/parity_scenarios.h) in Bullet and MuJoCo, with
+//     the cross-engine parity scenarios (bench/parity/engine_parity.h) in Bullet and MuJoCo, with
 //     their differences and pass/fail; exit 1 when one fails.
 // rfb sim mjcf FILE --out DIR [--fixed-base] [--no-ground] [--no-self-collision]
 //     the 2.2.2-compatible MJCF the MuJoCo backend compiles for FILE, for inspection.
@@ -12,7 +12,8 @@
 #include <vector>
 
 #include "bench/cli/commands.h"
-#include "sim/env/parity_scenarios.h"
+#include "bench/parity/engine_parity.h"
+#include "sim/env/standing_pose.h"
 #include "sim/mjcf/mjcf_importer.h"
 #include "sim/util/error.h"
 #include "sim/util/project_file.h"
@@ -44,11 +45,11 @@ sim::RobotModel LoadModel(const std::string& given) {
   return sim::LoadMjcf(path);
 }
 
-json ReportJson(const sim::ParityReport& report, const std::string& pose_source) {
+json ReportJson(const parity::EngineParityReport& report, const std::string& pose_source) {
   json j;
   j["model"] = report.model;
   j["standing_pose"] = pose_source;
-  const sim::ParityOptions& o = report.options;
+  const parity::EngineParityOptions& o = report.options;
   json engines = json::array();
   for (sim::Engine e : o.engines) engines.push_back(sim::ToString(e));
   j["options"] = {{"engines", engines},
@@ -64,15 +65,19 @@ json ReportJson(const sim::ParityReport& report, const std::string& pose_source)
                   {"limits_seconds", o.limits_seconds},
                   {"determinism_seconds", o.determinism_seconds},
                   {"standing_frequency_hz", o.standing_frequency_hz},
-                  {"standing_damping_ratio", o.standing_damping_ratio}};
+                  {"standing_damping_ratio", o.standing_damping_ratio},
+                  {"momentum_drift_max", o.momentum_drift_max},
+                  {"euler_momentum_drift_max", o.euler_momentum_drift_max},
+                  {"euler_energy_drift_max", o.euler_energy_drift_max}};
   j["passed"] = report.passed();
   json scenarios = json::array();
-  for (const sim::ScenarioResult& s : report.scenarios) {
+  for (const parity::ScenarioResult& s : report.scenarios) {
     json metrics = json::object();
-    for (const sim::ParityMetric& m : s.metrics) metrics[m.name] = {{"value", m.value}, {"unit", m.unit}};
+    for (const parity::ParityMetric& m : s.metrics) metrics[m.name] = {{"value", m.value}, {"unit", m.unit}};
     scenarios.push_back({{"id", s.id},
                          {"criterion", s.criterion},
                          {"passed", s.passed},
+                         {"cross_engine_evaluated", s.cross_engine_evaluated},
                          {"wall_seconds", s.wall_seconds},
                          {"metrics", metrics},
                          {"notes", s.notes}});
@@ -81,14 +86,14 @@ json ReportJson(const sim::ParityReport& report, const std::string& pose_source)
   return j;
 }
 
-void PrintReport(const sim::ParityReport& report, const std::string& pose_source) {
+void PrintReport(const parity::EngineParityReport& report, const std::string& pose_source) {
   std::printf("parity: %s  (dt %g s, decimation %d)\n", report.model.c_str(), report.options.dt, report.options.decimation);
   std::printf("standing pose: %s\n", pose_source.c_str());
-  for (const sim::ScenarioResult& s : report.scenarios) {
+  for (const parity::ScenarioResult& s : report.scenarios) {
     std::printf("\n[%s] %s  (%.1f s)\n  %s\n", s.passed ? "PASS" : "FAIL", s.id.c_str(), s.wall_seconds, s.criterion.c_str());
     size_t width = 0;
-    for (const sim::ParityMetric& m : s.metrics) width = std::max(width, m.name.size());
-    for (const sim::ParityMetric& m : s.metrics)
+    for (const parity::ParityMetric& m : s.metrics) width = std::max(width, m.name.size());
+    for (const parity::ParityMetric& m : s.metrics)
       std::printf("  %-*s  %.6g %s\n", static_cast<int>(width), m.name.c_str(), m.value, m.unit.c_str());
     for (const std::string& n : s.notes) std::printf("  - %s\n", n.c_str());
   }
@@ -96,7 +101,7 @@ void PrintReport(const sim::ParityReport& report, const std::string& pose_source
 }
 
 void RunParity(const ParityArgs& args) {
-  const std::vector<std::string>& known = sim::ParityScenarioIds();
+  const std::vector<std::string>& known = parity::EngineParityScenarioIds();
   for (const std::string& id : args.scenarios)
     if (std::find(known.begin(), known.end(), id) == known.end()) {
       std::string list;
@@ -104,7 +109,7 @@ void RunParity(const ParityArgs& args) {
       throw InputError("--scenario: unknown '" + id + "' (known: " + list + ")");
     }
   const sim::RobotModel model = LoadModel(args.model);
-  sim::ParityOptions options;
+  parity::EngineParityOptions options;
   if (args.dt > 0.0) options.dt = args.dt;
   if (args.decimation > 0) options.decimation = args.decimation;
   std::string pose_source = "the model's keyframe";
@@ -133,16 +138,16 @@ void RunParity(const ParityArgs& args) {
     if (sim::EngineAvailable(e)) options.engines.push_back(e);
     else missing.push_back(sim::ToString(e));
   }
-  sim::ParityReport report;
+  parity::EngineParityReport report;
   report.model = args.model;
   report.options = options;
-  const std::vector<std::string>& ids = args.scenarios.empty() ? sim::ParityScenarioIds() : args.scenarios;
+  const std::vector<std::string>& ids = args.scenarios.empty() ? parity::EngineParityScenarioIds() : args.scenarios;
   for (const std::string& id : ids) {
     if (!args.json) std::fprintf(stderr, "rfb sim parity: %s ...\n", id.c_str());
-    report.scenarios.push_back(sim::RunParityScenario(id, model, options));
+    report.scenarios.push_back(parity::RunEngineParityScenario(id, model, options));
   }
   for (const std::string& m : missing)
-    for (sim::ScenarioResult& s : report.scenarios) {
+    for (parity::ScenarioResult& s : report.scenarios) {
       s.notes.push_back("engine '" + m + "' is not built: parity cannot pass");
       s.passed = false;
     }

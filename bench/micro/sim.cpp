@@ -3,7 +3,7 @@
 // (Single-world steps/s per engine: bench_sim_bullet, BM_BulletStep / BM_MujocoStep / BM_Ratio.)
 //
 // Every world is the G1 standing on flat ground in its standing pose, held by the stiff PD of the
-// parity scenarios (sim/env/parity_scenarios.h, StandingPdGains: armature recipe at 25 Hz,
+// parity scenarios (bench/parity, sim/env/standing_pose.h StandingPdGains: armature recipe at 25 Hz,
 // zeta 1), torques recomputed each 5 ms step, as a training environment steps.
 //
 // Models: "project" = data/robots/g1/g1_29dof.xml, "capsules" =
@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "sim/control/pd_control.h"
-#include "sim/env/parity_scenarios.h"
+#include "sim/env/standing_pose.h"
 #include "sim/env/simulator.h"
 #include "sim/mjcf/mjcf_importer.h"
 #include "sim/util/project_file.h"

@@ -6,7 +6,7 @@
 #include <set>
 #include <toml++/toml.h>
 
-#include "sim/env/parity_scenarios.h"
+#include "sim/env/standing_pose.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 

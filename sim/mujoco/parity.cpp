@@ -104,7 +104,7 @@ int MjIntegrator(Integrator integrator) {
 
 class ParityChecker {
  public:
-  ParityChecker(const RobotModel& ours, const mjModel& m, const ParityOptions& options, CheckReport* report)
+  ParityChecker(const RobotModel& ours, const mjModel& m, const ModelParityOptions& options, CheckReport* report)
       : r_(ours), m_(m), o_(options), report_(*report) {}
 
   void Run() {
@@ -366,7 +366,7 @@ class ParityChecker {
 
   const RobotModel& r_;
   const mjModel& m_;
-  const ParityOptions& o_;
+  const ModelParityOptions& o_;
   CheckReport& report_;
   bool bodies_match_ = false;
   bool joints_match_ = false;
@@ -375,7 +375,7 @@ class ParityChecker {
 
 }  // namespace
 
-CheckReport CheckParityWithMujoco(const RobotModel& ours, const std::string& source_path, const ParityOptions& options) {
+CheckReport CheckParityWithMujoco(const RobotModel& ours, const std::string& source_path, const ModelParityOptions& options) {
   CheckReport report;
   report.file = source_path;
   report.reference = "MuJoCo 2.2.2 (mj_loadXML of the 2.2.2-compatible equivalent)";

@@ -20,7 +20,7 @@
 
 namespace rfb::sim {
 
-struct ParityOptions {
+struct ModelParityOptions {
   int configurations = 100;
   uint64_t seed = 1;
   bool urdf_floating_base = false;  // the model was loaded with UrdfOptions::floating_base
@@ -38,6 +38,6 @@ struct ParityOptions {
 // `ours` is the project's import of `source_path` (LoadRobotModel). Never throws for a failed
 // comparison: a reference that cannot be built is a failed row with MuJoCo's message in notes.
 CheckReport CheckParityWithMujoco(const RobotModel& ours, const std::string& source_path,
-                                  const ParityOptions& options = {});
+                                  const ModelParityOptions& options = {});
 
 }  // namespace rfb::sim

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "sim/env/deploy_config.h"
-#include "sim/env/parity_scenarios.h"
+#include "sim/env/standing_pose.h"
 #include "sim/model/load_model.h"
 #include "sim/util/error.h"
 #include "tests/policy/policy_test_support.h"

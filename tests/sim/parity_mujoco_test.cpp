@@ -47,7 +47,7 @@ CheckReport CheckFile(const std::string& path, bool floating_base = false) {
   LoadOptions load;
   load.urdf.floating_base = floating_base;
   const RobotModel model = LoadRobotModel(path, load);
-  ParityOptions options;
+  ModelParityOptions options;
   options.urdf_floating_base = floating_base;
   return CheckParityWithMujoco(model, path, options);
 }

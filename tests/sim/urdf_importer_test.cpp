@@ -21,7 +21,7 @@ std::string WriteFile(const std::string& dir, const std::string& name, const std
 
 void ExpectParity(const std::string& path, const UrdfOptions& options = {}) {
   const RobotModel model = LoadUrdf(path, options);
-  ParityOptions parity;
+  ModelParityOptions parity;
   parity.urdf_floating_base = options.floating_base;
   const CheckReport report = CheckParityWithMujoco(model, path, parity);
   for (const CheckRow& row : report.rows)

@@ -1,6 +1,7 @@
-// Cross-engine parity scenarios: the same scripted episodes in Bullet and MuJoCo, their
-// differences, and pass/fail against the criteria of issue 3. `rfb sim parity` and the tests run
-// exactly this code.
+// Engine parity: the same scripted episodes in Bullet and MuJoCo, their differences, and
+// pass/fail against fixed criteria. A comparison harness over sim/ (DESIGN.md: harnesses live in
+// bench/); `rfb sim parity` and the tests run exactly this code. (The other parity check, of a
+// model file against MuJoCo's own compiler, is sim/mujoco/parity.h: ModelParityOptions.)
 //
 // Every scenario drives the robot with sim/control's explicit PD (the same torques reach both
 // engines through SetJointTorques) or with no torque at all. The scenarios:
@@ -10,29 +11,36 @@
 //                standing gains: settled pelvis heights equal within 1 cm, no explosion.
 //   stand        the standing pose held by the standing gains: pelvis z above 0.6 m throughout
 //                in both engines; the drift of each is reported.
-//   spin         no gravity, contact, damping, friction or limits; an initial spin, no torque:
-//                angular momentum conserved to 1e-3 (relative) in both engines at each dt;
-//                the energy drift is reported.
-//   limits       saturating PD: every applied torque within the model's effort limits; a NaN
-//                state and an unstable PD end the episode with a non-ok StepStatus.
+//   spin         no gravity, contact, damping, friction or joint limits; an initial spin, no
+//                torque. Two integrators per engine and dt: RK4 (the Bullet backend's RK4 for the
+//                smooth dynamics, MuJoCo's RK4), angular momentum conserved to 1e-3 (relative);
+//                and the path every other scenario and the policies use (the model's integrator,
+//                semi-implicit Euler in Bullet, Euler or implicit in MuJoCo; Euler for an RK4
+//                model), whose first-order drift must stay below euler_momentum_drift_max and
+//                euler_energy_drift_max times dt in ms. Joint limits are off in both: the check is of the
+//                smooth dynamics and its integration, not of the limit constraints.
+//   limits       saturating PD: every torque the engine reports as applied
+//                (Simulator::applied_joint_forces, read back from Bullet's multibody and MuJoCo's
+//                mjData) within the model's effort limits, saturation did occur, nothing on an
+//                unactuated dof; a NaN state and an unstable PD end the episode with a non-ok
+//                StepStatus.
 //   determinism  the drop twice from fresh simulators, and a save/restore replay: bit-identical.
-// The standing gains follow REFERENCES.md §4's armature recipe at a higher natural frequency
-// (default 25 Hz, damping ratio 1): stiff enough for static balance (each ankle > m g h / 2
-// ~ 115 N m/rad on the G1), stable under explicit PD at 5 ms.
+// With one engine (a build without one), tracking and drop compare nothing: their results say so
+// in `cross_engine_evaluated` and `rfb sim parity` fails; the tests skip.
 #pragma once
 
-#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
-#include "sim/control/pd_control.h"
+#include "sim/env/pd_episode.h"
 #include "sim/env/simulator.h"
+#include "sim/model/robot_model.h"
 
-namespace rfb::sim {
+namespace rfb::parity {
 
-struct ParityOptions {
-  std::vector<Engine> engines = {Engine::kBullet, Engine::kMuJoCo};  // cross checks need two
+struct EngineParityOptions {
+  std::vector<sim::Engine> engines = {sim::Engine::kBullet, sim::Engine::kMuJoCo};  // cross checks need two
   double dt = 0.005;                   // s, simulation step (the training setting, §4)
   int decimation = 4;                  // sim steps per target update (50 Hz at 5 ms)
   double ground_friction = 1.0;
@@ -55,7 +63,14 @@ struct ParityOptions {
   double tracking_rmse_max = 0.02;     // rad
   double drop_height_difference_max = 0.01;  // m
   double explosion_speed = 50.0;       // |qvel| entry (m/s or rad/s) that counts as an explosion
-  double momentum_drift_max = 1e-3;    // relative
+  double momentum_drift_max = 1e-3;    // relative, RK4
+  // Relative, the first-order (Euler) path, per ms of dt: a first-order integrator's drift grows
+  // like dt, so the bound is euler_*_max * dt[ms]. Meant for horizons up to the default 10 s (the
+  // drift grows with time, sublinearly). Measured on the project G1 over 10 s (Bullet / MuJoCo):
+  // momentum 0.0067 / 0.0042 at 1 ms, 0.031 / 0.021 at 5 ms; energy 0.016 / 0.015 and
+  // 0.086 / 0.067 (Bullet gains energy, MuJoCo's implicit loses it).
+  double euler_momentum_drift_max = 0.015;
+  double euler_energy_drift_max = 0.03;
 };
 
 struct ParityMetric {
@@ -68,6 +83,9 @@ struct ScenarioResult {
   std::string id;                      // "tracking", "drop", ...
   std::string criterion;               // what passing means, in words
   bool passed = false;
+  // False when the scenario compares engines and fewer than two ran: `passed` then says only
+  // that each engine ran, nothing about parity.
+  bool cross_engine_evaluated = true;
   std::vector<ParityMetric> metrics;
   std::vector<std::string> notes;      // statuses, gains used, the reason for a failure
   double wall_seconds = 0.0;
@@ -75,51 +93,18 @@ struct ScenarioResult {
   const ParityMetric* Find(const std::string& name) const;
 };
 
-struct ParityReport {
+struct EngineParityReport {
   std::string model;                   // name or file of the model
-  ParityOptions options;
+  EngineParityOptions options;
   std::vector<ScenarioResult> scenarios;
   bool passed() const;
 };
 
 // All scenarios, in the order listed above. Throws InputError for a model the scenarios cannot
 // run (no free joint, no actuated joints, no armature for the standing gains).
-ParityReport RunParityScenarios(const RobotModel& model, const ParityOptions& options);
+EngineParityReport RunEngineParity(const sim::RobotModel& model, const EngineParityOptions& options);
 // One scenario by id; InputError for an unknown id.
-ScenarioResult RunParityScenario(const std::string& id, const RobotModel& model, const ParityOptions& options);
-const std::vector<std::string>& ParityScenarioIds();
+ScenarioResult RunEngineParityScenario(const std::string& id, const sim::RobotModel& model, const EngineParityOptions& options);
+const std::vector<std::string>& EngineParityScenarioIds();
 
-// --- Building blocks (used by the scenarios, the benchmarks and the tests) -------------------
-
-// The standing pose: the keyframe named like "stand", else "home", else the first keyframe;
-// without keyframes the reference pose with the joints named in `fallback` set to its angles and
-// the root lifted so that the lowest collision geom touches z = 0.
-VecX StandingQpos(const RobotModel& model, const std::map<std::string, double>& fallback = {});
-
-// The hinge and slide joint values of a model's standing pose, by joint name (a fallback for
-// models of the same robot that have no keyframe).
-std::map<std::string, double> StandingJointAngles(const RobotModel& model);
-
-// Lowest point of all collision geoms at qpos (m, world z).
-double LowestCollisionPoint(const RobotModel& model, const VecX& qpos);
-
-// The stiff standing gains described above.
-PdGains StandingPdGains(const RobotModel& model, double natural_frequency_hz = 25.0, double damping_ratio = 1.0);
-
-// Centre of mass (world) and angular momentum about it (world, kg m^2/s) from the simulator's
-// body states and the model's inertials.
-Vec3 CenterOfMass(const Simulator& sim);
-Vec3 AngularMomentumAboutCom(const Simulator& sim);
-
-// A PD episode: the target at control time t is target(t); recorded once per control step.
-struct PdEpisode {
-  std::vector<double> time;            // s, after each control step
-  std::vector<VecX> qpos, qvel;
-  StepStatus status = StepStatus::kOk;
-  int sim_steps = 0;
-  PdStatistics pd;
-};
-using TargetFunction = std::function<void(double time, VecX* target)>;
-PdEpisode RunPdEpisode(Simulator& sim, PdController& pd, const TargetFunction& target, double seconds, int decimation);
-
-}  // namespace rfb::sim
+}  // namespace rfb::parity

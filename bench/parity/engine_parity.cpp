@@ -1,4 +1,4 @@
-#include "sim/env/parity_scenarios.h"
+#include "bench/parity/engine_parity.h"
 
 #include <algorithm>
 #include <chrono>
@@ -8,10 +8,14 @@
 #include <limits>
 #include <numbers>
 
-#include "sim/kin/kinematics.h"
+#include "sim/control/pd_control.h"
+#include "sim/env/standing_pose.h"
 #include "sim/util/error.h"
 
-namespace rfb::sim {
+namespace rfb::parity {
+
+using namespace rfb::sim;  // the harness speaks the simulator's types throughout
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -45,7 +49,7 @@ void RequireFreeJoint(const RobotModel& model, const std::string& scenario) {
   if (RootBody(model) < 0) throw InputError(model.source_file + ": scenario '" + scenario + "' needs a floating base (free joint)");
 }
 
-SimulatorOptions MakeOptions(const ParityOptions& p, bool ground, bool gravity, bool self_collision, bool fixed_base) {
+SimulatorOptions MakeOptions(const EngineParityOptions& p, bool ground, bool gravity, bool self_collision, bool fixed_base) {
   SimulatorOptions o;
   o.timestep = p.dt;
   o.ground_plane = ground;
@@ -84,7 +88,7 @@ int FirstDifference(const PdEpisode& a, const PdEpisode& b) {
 
 // Runs `body` for each engine, turning an exception into a failed scenario with a note.
 template <typename Body>
-bool ForEachEngine(ScenarioResult& r, const ParityOptions& p, Body body) {
+bool ForEachEngine(ScenarioResult& r, const EngineParityOptions& p, Body body) {
   bool ok = true;
   for (Engine engine : p.engines) {
     try {
@@ -97,8 +101,9 @@ bool ForEachEngine(ScenarioResult& r, const ParityOptions& p, Body body) {
   return ok;
 }
 
-bool HaveTwoEngines(ScenarioResult& r, const ParityOptions& p) {
+bool HaveTwoEngines(ScenarioResult& r, const EngineParityOptions& p) {
   if (p.engines.size() >= 2) return true;
+  r.cross_engine_evaluated = false;
   r.notes.push_back("cross-engine comparison not evaluated: one engine only");
   return false;
 }
@@ -134,7 +139,7 @@ std::vector<Sinusoid> TrackingTargets(const RobotModel& model, const PdGains& ga
   return targets;
 }
 
-ScenarioResult Tracking(const RobotModel& model, const ParityOptions& p) {
+ScenarioResult Tracking(const RobotModel& model, const EngineParityOptions& p) {
   ScenarioResult r;
   r.id = "tracking";
   r.criterion = Format("fixed base, no contact, default gains, per-joint sinusoids for %.1f s: joint-angle RMSE between engines < %.3g rad",
@@ -198,7 +203,7 @@ struct FloatingRun {
   double start_z = 0.0;
 };
 
-FloatingRun RunHeldPose(Engine engine, const RobotModel& model, const ParityOptions& p, const VecX& start, double seconds) {
+FloatingRun RunHeldPose(Engine engine, const RobotModel& model, const EngineParityOptions& p, const VecX& start, double seconds) {
   const VecX stand = StandingQpos(model, p.standing_pose_fallback);
   PdController pd(model, StandingPdGains(model, p.standing_frequency_hz, p.standing_damping_ratio));
   const VecX hold = pd.TargetFromQpos(stand);
@@ -210,7 +215,7 @@ FloatingRun RunHeldPose(Engine engine, const RobotModel& model, const ParityOpti
   return run;
 }
 
-ScenarioResult Drop(const RobotModel& model, const ParityOptions& p) {
+ScenarioResult Drop(const RobotModel& model, const EngineParityOptions& p) {
   RequireFreeJoint(model, "drop");
   ScenarioResult r;
   r.id = "drop";
@@ -252,7 +257,7 @@ ScenarioResult Drop(const RobotModel& model, const ParityOptions& p) {
   return r;
 }
 
-ScenarioResult Stand(const RobotModel& model, const ParityOptions& p) {
+ScenarioResult Stand(const RobotModel& model, const EngineParityOptions& p) {
   RequireFreeJoint(model, "stand");
   ScenarioResult r;
   r.id = "stand";
@@ -298,20 +303,26 @@ RobotModel ConservativeCopy(const RobotModel& model) {
   return free;
 }
 
-ScenarioResult Spin(const RobotModel& model, const ParityOptions& p) {
+ScenarioResult Spin(const RobotModel& model, const EngineParityOptions& p) {
   RequireFreeJoint(model, "spin");
   ScenarioResult r;
   r.id = "spin";
-  r.criterion = Format("no gravity, contact, damping, friction or joint limits, initial spin, no torque, %.1f s: angular momentum conserved to %.0e (relative) in both engines (both with RK4; MuJoCo's drift with the model's integrator reported too); energy drift reported",
-                       p.spin_seconds, p.momentum_drift_max);
-  // The criterion runs use RK4 in both engines (MuJoCo's, and the Bullet backend's RK4 for the
-  // smooth dynamics, sim/bullet): a first-order integrator drifts by O(dt) (MuJoCo Euler: ~6e-3
-  // over 10 s at 1 ms on a G1-like tree), which is the integrator's error, not the dynamics'.
-  // The model's own integrator is reported alongside for MuJoCo.
-  RobotModel conservative = ConservativeCopy(model);
+  // The RK4 runs check the dynamics to 1e-3: a first-order integrator drifts by O(dt) (MuJoCo
+  // Euler: ~6e-3 over 10 s at 1 ms on a G1-like tree), which is the integrator's error, not the
+  // dynamics'. The first-order runs check the path everything else uses, to a bound that scales
+  // like that error: euler_*_max * dt[ms].
   const Integrator model_integrator = model.options.integrator;
+  const Integrator first_order = model_integrator == Integrator::kRK4 ? Integrator::kEuler : model_integrator;
+  const std::string first_order_name = ToString(first_order);
+  r.criterion = Format("no gravity, contact, damping, friction or joint limits, initial spin, no torque, %.1f s, in both engines: "
+                       "with RK4 angular momentum conserved to %.0e (relative); with the first-order integrator the other scenarios use",
+                       p.spin_seconds, p.momentum_drift_max) +
+                " (" + first_order_name + Format("; Bullet: semi-implicit Euler) momentum and energy drift below %.3g and %.3g x dt[ms]",
+                                                 p.euler_momentum_drift_max, p.euler_energy_drift_max);
+  RobotModel conservative = ConservativeCopy(model);
   conservative.options.integrator = Integrator::kRK4;
-  RobotModel conservative_own = ConservativeCopy(model);
+  RobotModel conservative_first_order = ConservativeCopy(model);
+  conservative_first_order.options.integrator = first_order;
   const VecX start = StandingQpos(model, p.standing_pose_fallback);
   VecX qvel = VecX::Zero(model.nv());
   for (const Joint& j : model.joints) {
@@ -323,7 +334,7 @@ ScenarioResult Spin(const RobotModel& model, const ParityOptions& p) {
   }
   r.passed = true;
   for (double dt : p.spin_dts) {
-    ParityOptions at_dt = p;
+    EngineParityOptions at_dt = p;
     at_dt.dt = dt;
     const std::string tag = Format("dt%gms", dt * 1000.0);
     struct Drift {
@@ -346,20 +357,28 @@ ScenarioResult Spin(const RobotModel& model, const ParityOptions& p) {
       }
       return Drift{momentum_drift, (sim->mechanical_energy() - e0) / std::abs(e0), energy_drift_max, status};
     };
+    const double scale = dt * 1000.0;
+    const double momentum_bound = p.euler_momentum_drift_max * scale, energy_bound = p.euler_energy_drift_max * scale;
     r.passed = ForEachEngine(r, p, [&](Engine engine) {
-      const Drift d = measure(engine, conservative);
       const std::string name = Prefix(engine) + tag + ".";
+      const Drift d = measure(engine, conservative);
       AddMetric(r, name + "angular_momentum_drift", d.momentum, "");
       AddMetric(r, name + "energy_drift_final", d.energy_final, "");
       AddMetric(r, name + "energy_drift_max", d.energy_max, "");
-      if (d.status != StepStatus::kOk) r.notes.push_back(std::string(ToString(engine)) + " " + tag + ": " + ToString(d.status));
-      if (engine == Engine::kMuJoCo && model_integrator != Integrator::kRK4) {  // for context
-        const Drift own = measure(engine, conservative_own);
-        const std::string own_name = name + ToString(model_integrator) + ".";
-        AddMetric(r, own_name + "angular_momentum_drift", own.momentum, "");
-        AddMetric(r, own_name + "energy_drift_final", own.energy_final, "");
-      }
-      return d.status == StepStatus::kOk && d.momentum < p.momentum_drift_max;
+      if (d.status != StepStatus::kOk) r.notes.push_back(std::string(ToString(engine)) + " " + tag + " RK4: " + ToString(d.status));
+      const bool rk4_ok = d.status == StepStatus::kOk && d.momentum < p.momentum_drift_max;
+      const Drift e = measure(engine, conservative_first_order);
+      const std::string e_name = name + first_order_name + ".";
+      AddMetric(r, e_name + "angular_momentum_drift", e.momentum, "");
+      AddMetric(r, e_name + "energy_drift_final", e.energy_final, "");
+      AddMetric(r, e_name + "energy_drift_max", e.energy_max, "");
+      const bool first_order_ok = e.status == StepStatus::kOk && e.momentum < momentum_bound && e.energy_max < energy_bound;
+      if (!first_order_ok)
+        r.notes.push_back(std::string(ToString(engine)) + " " + tag + " " + first_order_name + ": " + ToString(e.status) +
+                          Format(", momentum drift %.3g (bound %.3g), energy drift %.3g", e.momentum, momentum_bound, e.energy_max) +
+                          Format(" (bound %.3g)", energy_bound));
+      if (!rk4_ok) r.notes.push_back(std::string(ToString(engine)) + " " + tag + Format(" RK4: momentum drift %.3g", d.momentum));
+      return rk4_ok && first_order_ok;
     }) && r.passed;
   }
   return r;
@@ -367,19 +386,16 @@ ScenarioResult Spin(const RobotModel& model, const ParityOptions& p) {
 
 // --- (e) limits and bad states ---------------------------------------------------------------
 
-ScenarioResult Limits(const RobotModel& model, const ParityOptions& p) {
+ScenarioResult Limits(const RobotModel& model, const EngineParityOptions& p) {
   ScenarioResult r;
   r.id = "limits";
-  r.criterion = Format("saturating PD for %.1f s: every applied torque within the model's effort limits (and saturation did occur); NaN velocity -> non-finite status; unstable PD -> non-ok status, no crash",
+  r.criterion = Format("saturating PD for %.1f s: every torque the engine applied (read back from it) within the model's effort limits, "
+                       "saturation did occur, no force on an unactuated dof; NaN velocity -> non-finite status; unstable PD -> non-ok status, no crash",
                        p.limits_seconds);
   const VecX stand = StandingQpos(model, p.standing_pose_fallback);
   const PdGains stiff = StandingPdGains(model, p.standing_frequency_hz, p.standing_damping_ratio);
-  std::vector<std::pair<double, double>> limits;  // from the model, independent of the gains
-  for (const PdJointGains& g : stiff.joints) {
-    double lo, hi;
-    ModelEffortRange(model, g.joint, &lo, &hi);
-    limits.emplace_back(lo, hi);
-  }
+  std::vector<int> joints;
+  for (const PdJointGains& g : stiff.joints) joints.push_back(g.joint);
   r.passed = ForEachEngine(r, p, [&](Engine engine) {
     const std::string name = Prefix(engine);
     bool ok = true;
@@ -388,9 +404,8 @@ ScenarioResult Limits(const RobotModel& model, const ParityOptions& p) {
       auto sim = MakeSimulator(engine, model, MakeOptions(p, false, true, false, true));
       sim->Reset(stand, VecX());
       PdController pd(model, stiff);
+      AppliedEffortMonitor applied(model, joints);  // limits from the model, not from the gains
       const VecX hold = pd.TargetFromQpos(stand);
-      long violations = 0;
-      double max_ratio = 0.0;
       StepStatus status = StepStatus::kOk;
       const int steps = static_cast<int>(std::lround(p.limits_seconds / p.dt));
       VecX target = hold;
@@ -399,23 +414,23 @@ ScenarioResult Limits(const RobotModel& model, const ParityOptions& p) {
           const double sign = std::fmod(sim->time(), 1.0) < 0.5 ? 1.0 : -1.0;
           for (int i = 0; i < pd.size(); ++i) target[i] = hold[i] + ((i % 2) ? sign : -sign);
         }
-        const VecX& tau = pd.ComputeTorques(sim->qpos(), sim->qvel(), target);
-        for (size_t i = 0; i < stiff.joints.size(); ++i) {
-          const double t = tau[model.joints[stiff.joints[i].joint].dof_address];
-          const auto [lo, hi] = limits[i];
-          if (t < lo || t > hi) ++violations;
-          if (t > 0 && std::isfinite(hi)) max_ratio = std::max(max_ratio, t / hi);
-          if (t < 0 && std::isfinite(lo)) max_ratio = std::max(max_ratio, t / lo);
-        }
-        sim->SetJointTorques(tau);
+        sim->SetJointTorques(pd.ComputeTorques(sim->qpos(), sim->qvel(), target));
         status = sim->Step(1);
+        applied.Record(sim->applied_joint_forces());
       }
-      AddMetric(r, name + "limit_violations", static_cast<double>(violations), "");
-      AddMetric(r, name + "max_applied_over_limit", max_ratio, "");
+      const AppliedEffortStatistics& a = applied.statistics();
+      AddMetric(r, name + "limit_violations", static_cast<double>(a.violations), "");
+      AddMetric(r, name + "unactuated_force_steps", static_cast<double>(a.unactuated_nonzero), "");
+      AddMetric(r, name + "max_applied_over_limit", a.max_over_limit, "");
+      AddMetric(r, name + "max_applied_torque", a.max_abs, "N m");
       AddMetric(r, name + "max_requested_over_limit", pd.statistics().max_requested_ratio, "");
       AddMetric(r, name + "saturated_step_fraction", static_cast<double>(pd.statistics().saturated_steps) / std::max(1LL, pd.statistics().steps), "");
-      const bool sat_ok = status == StepStatus::kOk && violations == 0 && pd.statistics().max_requested_ratio > 1.0;
-      r.notes.push_back(name + "saturation: " + ToString(status) + (sat_ok ? ", limits held" : ", FAILED"));
+      // Saturation did occur in what the engine applied: some torque at its limit (to 1e-9).
+      const bool saturated = pd.statistics().max_requested_ratio > 1.0 && a.max_over_limit > 1.0 - 1e-9;
+      const bool sat_ok = status == StepStatus::kOk && a.steps == steps && a.violations == 0 && a.unactuated_nonzero == 0 && saturated;
+      std::string note = name + "saturation: " + ToString(status) + (sat_ok ? ", applied torques within the limits" : ", FAILED");
+      if (a.worst_joint >= 0) note += Format(" (largest applied/limit %.9g", a.max_over_limit) + " at " + model.joints[a.worst_joint].name + ")";
+      r.notes.push_back(note);
       ok = ok && sat_ok;
     }
     // A NaN in the state.
@@ -459,7 +474,7 @@ ScenarioResult Limits(const RobotModel& model, const ParityOptions& p) {
 
 // --- (f) determinism ------------------------------------------------------------------------
 
-ScenarioResult Determinism(const RobotModel& model, const ParityOptions& p) {
+ScenarioResult Determinism(const RobotModel& model, const EngineParityOptions& p) {
   RequireFreeJoint(model, "determinism");
   ScenarioResult r;
   r.id = "determinism";
@@ -496,7 +511,7 @@ ScenarioResult Determinism(const RobotModel& model, const ParityOptions& p) {
   return r;
 }
 
-using ScenarioFunction = ScenarioResult (*)(const RobotModel&, const ParityOptions&);
+using ScenarioFunction = ScenarioResult (*)(const RobotModel&, const EngineParityOptions&);
 struct ScenarioEntry {
   const char* id;
   ScenarioFunction run;
@@ -512,14 +527,14 @@ const ParityMetric* ScenarioResult::Find(const std::string& name) const {
   return nullptr;
 }
 
-bool ParityReport::passed() const {
+bool EngineParityReport::passed() const {
   if (scenarios.empty()) return false;
   for (const ScenarioResult& s : scenarios)
     if (!s.passed) return false;
   return true;
 }
 
-const std::vector<std::string>& ParityScenarioIds() {
+const std::vector<std::string>& EngineParityScenarioIds() {
   static const std::vector<std::string> ids = [] {
     std::vector<std::string> v;
     for (const ScenarioEntry& e : kScenarios) v.push_back(e.id);
@@ -528,170 +543,29 @@ const std::vector<std::string>& ParityScenarioIds() {
   return ids;
 }
 
-ScenarioResult RunParityScenario(const std::string& id, const RobotModel& model, const ParityOptions& options) {
+ScenarioResult RunEngineParityScenario(const std::string& id, const RobotModel& model, const EngineParityOptions& options) {
   for (const ScenarioEntry& e : kScenarios) {
     if (id != e.id) continue;
     const auto begin = Clock::now();
     ScenarioResult result = e.run(model, options);
     result.wall_seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+    if (options.engines.size() < 2 && result.cross_engine_evaluated) {  // every criterion names both engines
+      result.cross_engine_evaluated = false;
+      result.notes.push_back("run in one engine only: the criterion's 'both engines' is not evaluated");
+    }
     return result;
   }
   std::string known;
-  for (const std::string& k : ParityScenarioIds()) known += (known.empty() ? "" : ", ") + k;
+  for (const std::string& k : EngineParityScenarioIds()) known += (known.empty() ? "" : ", ") + k;
   throw InputError("parity scenario: unknown '" + id + "' (known: " + known + ")");
 }
 
-ParityReport RunParityScenarios(const RobotModel& model, const ParityOptions& options) {
-  ParityReport report;
+EngineParityReport RunEngineParity(const RobotModel& model, const EngineParityOptions& options) {
+  EngineParityReport report;
   report.model = model.source_file.empty() ? model.name : model.source_file;
   report.options = options;
-  for (const std::string& id : ParityScenarioIds()) report.scenarios.push_back(RunParityScenario(id, model, options));
+  for (const std::string& id : EngineParityScenarioIds()) report.scenarios.push_back(RunEngineParityScenario(id, model, options));
   return report;
 }
 
-// --- Building blocks ---------------------------------------------------------------------------
-
-double LowestCollisionPoint(const RobotModel& model, const VecX& qpos) {
-  Kinematics kin(model);
-  kin.ComputeForward(qpos);
-  double lowest = std::numeric_limits<double>::infinity();
-  for (const Geom& g : model.geoms) {
-    if (!g.collides() || g.type == GeomType::kPlane) continue;
-    const Mat3 body_rot = kin.body_rotation(g.body);
-    const Vec3 center = kin.body_position(g.body) + body_rot * g.pos;
-    const Mat3 rot = body_rot * g.quat.toRotationMatrix();
-    const Eigen::RowVector3d up = rot.row(2);  // world z of the geom's axes
-    double low = center.z();
-    switch (g.type) {
-      case GeomType::kSphere: low -= g.size[0]; break;
-      case GeomType::kCapsule: low -= std::abs(up[2]) * g.size[1] + g.size[0]; break;
-      case GeomType::kCylinder:
-        low -= std::abs(up[2]) * g.size[1] + g.size[0] * std::sqrt(std::max(0.0, 1.0 - up[2] * up[2]));
-        break;
-      case GeomType::kBox: low -= up.cwiseAbs().dot(g.size.transpose()); break;
-      case GeomType::kEllipsoid: low -= up.cwiseProduct(g.size.transpose()).norm(); break;
-      case GeomType::kMesh: {
-        if (g.mesh < 0 || g.mesh >= static_cast<int>(model.meshes.size())) break;
-        double m = std::numeric_limits<double>::infinity();
-        for (const Eigen::Vector3f& v : model.meshes[g.mesh].vertices) m = std::min(m, up.dot(v.cast<double>()));
-        if (std::isfinite(m)) low += m;
-        break;
-      }
-      case GeomType::kPlane: break;
-    }
-    lowest = std::min(lowest, low);
-  }
-  return lowest;
-}
-
-VecX StandingQpos(const RobotModel& model, const std::map<std::string, double>& fallback) {
-  auto find = [&](const std::string& word) -> const Keyframe* {
-    for (const Keyframe& k : model.keyframes) {
-      std::string name = k.name;
-      for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      if (name.find(word) != std::string::npos) return &k;
-    }
-    return nullptr;
-  };
-  const Keyframe* key = find("stand");
-  if (!key) key = find("home");
-  if (!key && !model.keyframes.empty()) key = &model.keyframes.front();
-  if (key) {
-    if (key->qpos.size() != model.nq()) throw InputError(model.source_file + ": keyframe '" + key->name + "' has the wrong qpos size");
-    return key->qpos;
-  }
-  VecX q = model.ReferenceQpos();
-  for (const Joint& j : model.joints) {
-    const auto it = fallback.find(j.name);
-    if (it != fallback.end() && (j.type == JointType::kHinge || j.type == JointType::kSlide)) q[j.qpos_address] = it->second;
-  }
-  const int root = RootQposAddress(model);
-  if (root >= 0) {
-    const double low = LowestCollisionPoint(model, q);
-    if (std::isfinite(low)) q[root + 2] -= low;
-  }
-  return q;
-}
-
-std::map<std::string, double> StandingJointAngles(const RobotModel& model) {
-  const VecX q = StandingQpos(model);
-  std::map<std::string, double> angles;
-  for (const Joint& j : model.joints)
-    if (!j.name.empty() && (j.type == JointType::kHinge || j.type == JointType::kSlide)) angles[j.name] = q[j.qpos_address];
-  return angles;
-}
-
-PdGains StandingPdGains(const RobotModel& model, double natural_frequency_hz, double damping_ratio) {
-  PdGains gains = PdGainsFromArmature(model, natural_frequency_hz, damping_ratio);
-  gains.source = "stiff standing gains: " + gains.source;
-  return gains;
-}
-
-namespace {
-struct MassPoint {
-  double mass;
-  Vec3 com, com_velocity;
-  Mat3 inertia_world;
-  Vec3 omega;
-};
-std::vector<MassPoint> MassPoints(const Simulator& sim) {
-  const RobotModel& model = sim.model();
-  std::vector<MassPoint> points;
-  for (size_t b = 1; b < model.bodies.size(); ++b) {
-    const Inertial& in = model.bodies[b].inertial;
-    if (!(in.mass > 0.0)) continue;
-    const BodyState s = sim.body_state(static_cast<int>(b));
-    const Mat3 R = s.quat.normalized().toRotationMatrix();
-    const Vec3 arm = R * in.com;
-    points.push_back({in.mass, s.pos + arm, s.lin_vel + s.ang_vel.cross(arm), R * in.inertia * R.transpose(), s.ang_vel});
-  }
-  return points;
-}
-}  // namespace
-
-Vec3 CenterOfMass(const Simulator& sim) {
-  double mass = 0.0;
-  Vec3 moment = Vec3::Zero();
-  for (const MassPoint& p : MassPoints(sim)) {
-    mass += p.mass;
-    moment += p.mass * p.com;
-  }
-  return mass > 0.0 ? Vec3(moment / mass) : Vec3::Zero();
-}
-
-Vec3 AngularMomentumAboutCom(const Simulator& sim) {
-  const std::vector<MassPoint> points = MassPoints(sim);
-  double mass = 0.0;
-  Vec3 com = Vec3::Zero(), velocity = Vec3::Zero();
-  for (const MassPoint& p : points) {
-    mass += p.mass;
-    com += p.mass * p.com;
-    velocity += p.mass * p.com_velocity;
-  }
-  if (!(mass > 0.0)) return Vec3::Zero();
-  com /= mass;
-  velocity /= mass;
-  Vec3 l = Vec3::Zero();
-  for (const MassPoint& p : points) l += p.mass * (p.com - com).cross(p.com_velocity - velocity) + p.inertia_world * p.omega;
-  return l;
-}
-
-PdEpisode RunPdEpisode(Simulator& sim, PdController& pd, const TargetFunction& target, double seconds, int decimation) {
-  PdEpisode episode;
-  const int control_steps = static_cast<int>(std::lround(seconds / (sim.timestep() * decimation)));
-  VecX goal = VecX::Zero(pd.size());
-  const long long before = pd.statistics().steps;
-  for (int k = 0; k < control_steps; ++k) {
-    target(sim.time(), &goal);
-    episode.status = StepWithPd(sim, pd, goal, decimation);
-    episode.time.push_back(sim.time());
-    episode.qpos.push_back(sim.qpos());
-    episode.qvel.push_back(sim.qvel());
-    if (episode.status != StepStatus::kOk) break;
-  }
-  episode.sim_steps = static_cast<int>(pd.statistics().steps - before);
-  episode.pd = pd.statistics();
-  return episode;
-}
-
-}  // namespace rfb::sim
+}  // namespace rfb::parity
