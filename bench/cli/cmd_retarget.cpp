@@ -6,7 +6,9 @@
 //     DIR/quality/<id>.json      its quality (quality.h); written last, so it marks the clip done
 //   A rerun skips clips that are done (resume after an interruption); every file is written
 //   atomically. --report adds DIR/report.json and DIR/report.md: per clip and pooled quality,
-//   with the human source's Penetrate/Float/Skate beside the robot's.
+//   with the human source's Penetrate/Float/Skate beside the robot's. Quantities that hold by
+//   construction (the robot's Penetrate: ground alignment; joint-limit violations: the IK's box
+//   constraints) are reported under "by_construction" only, apart from those that can move.
 // Progress goes to stderr (i/N, clips/s, frames/s, ETA), the summary to stdout.
 #include <chrono>
 #include <cstdio>
@@ -42,15 +44,33 @@ struct RetargetArgs {
   bool velocity_limit = false, report = false, overwrite = false;
 };
 
+// Bumped when the quality files change: a directory made by another version is refused (its
+// settings differ) instead of being read as if it had the new fields.
+constexpr int kQualityVersion = 2;
+
+const char* const kByConstructionWhy =
+    "0 whatever the motion: the ground alignment puts the clip's lowest sole point on z = 0 (robot Penetrate), the IK's box "
+    "constraints keep every joint in its range (joint-limit violations); not for regression baselines";
+
 json ArtifactsJson(const metrics::PhysicsArtifacts& a) {
   return {{"penetrate_mm", a.penetrate_mm}, {"float_mm", a.float_mm}, {"skate_mm_per_frame", a.skate_mm}};
 }
-metrics::PhysicsArtifacts ArtifactsFromJson(const json& j) {
+// The robot's artifacts without Penetrate (by construction; see ByConstructionJson).
+json RobotArtifactsJson(const metrics::PhysicsArtifacts& a) {
+  return {{"float_mm", a.float_mm}, {"skate_mm_per_frame", a.skate_mm}};
+}
+metrics::PhysicsArtifacts ArtifactsFromJson(const json& j, double penetrate_mm) {
   metrics::PhysicsArtifacts a;
-  a.penetrate_mm = j.at("penetrate_mm").get<double>();
+  a.penetrate_mm = penetrate_mm;
   a.float_mm = j.at("float_mm").get<double>();
   a.skate_mm = j.at("skate_mm_per_frame").get<double>();
   return a;
+}
+json ByConstructionJson(long long violations, const metrics::PhysicsArtifacts& robot, const metrics::PhysicsArtifacts& soles) {
+  return {{"why", kByConstructionWhy},
+          {"joint_limit_violations", violations},
+          {"robot_feet_penetrate_mm", robot.penetrate_mm},
+          {"robot_sole_sites_penetrate_mm", soles.penetrate_mm}};
 }
 
 json QualityJson(const retarget::ClipQuality& q) {
@@ -68,15 +88,20 @@ json QualityJson(const retarget::ClipQuality& q) {
           {"feet_mean_error_m", q.feet_mean_error_m},
           {"pelvis_mean_error_m", q.pelvis_mean_error_m},
           {"mean_error_m", q.mean_error_m},
-          {"joint_limit_violations", q.joint_limit_violations},
+          {"by_construction", ByConstructionJson(q.joint_limit_violations, q.robot, q.robot_sole_sites)},
           {"max_limit_excess_rad", q.max_limit_excess_rad},
-          {"robot_feet", ArtifactsJson(q.robot)},
-          {"robot_sole_sites", ArtifactsJson(q.robot_sole_sites)},
+          {"joint_limit_active_frames", q.joint_limit_active_frames},
+          {"robot_feet", RobotArtifactsJson(q.robot)},
+          {"robot_sole_sites", RobotArtifactsJson(q.robot_sole_sites)},
           {"human_feet", ArtifactsJson(q.human)},
           {"stances", q.stances},
           {"stances_over_1cm", q.stances_over_1cm},
           {"human_stances_over_1cm", q.human_stances_over_1cm},
           {"max_stance_drift_m", q.max_stance_drift_m},
+          {"planted_foot_frames", q.planted_foot_frames},
+          {"planted_float_frames", q.planted_float_frames},
+          {"planted_sole_height_mean_m", q.planted_sole_height_mean_m},
+          {"planted_sole_height_max_m", q.planted_sole_height_max_m},
           {"peak_joint_speed_rad_s", q.peak_joint_speed_rad_s},
           {"peak_joint", q.peak_joint},
           {"non_converged_frames", q.non_converged_frames},
@@ -99,15 +124,21 @@ retarget::ClipQuality QualityFromJson(const json& j) {
   q.feet_mean_error_m = j.at("feet_mean_error_m").get<double>();
   q.pelvis_mean_error_m = j.at("pelvis_mean_error_m").get<double>();
   q.mean_error_m = j.at("mean_error_m").get<double>();
-  q.joint_limit_violations = j.at("joint_limit_violations").get<int>();
+  const json& by_construction = j.at("by_construction");
+  q.joint_limit_violations = by_construction.at("joint_limit_violations").get<int>();
   q.max_limit_excess_rad = j.at("max_limit_excess_rad").get<double>();
-  q.robot = ArtifactsFromJson(j.at("robot_feet"));
-  q.robot_sole_sites = ArtifactsFromJson(j.at("robot_sole_sites"));
-  q.human = ArtifactsFromJson(j.at("human_feet"));
+  q.joint_limit_active_frames = j.at("joint_limit_active_frames").get<int>();
+  q.robot = ArtifactsFromJson(j.at("robot_feet"), by_construction.at("robot_feet_penetrate_mm").get<double>());
+  q.robot_sole_sites = ArtifactsFromJson(j.at("robot_sole_sites"), by_construction.at("robot_sole_sites_penetrate_mm").get<double>());
+  q.human = ArtifactsFromJson(j.at("human_feet"), j.at("human_feet").at("penetrate_mm").get<double>());
   q.stances = j.at("stances").get<int>();
   q.stances_over_1cm = j.at("stances_over_1cm").get<int>();
   q.human_stances_over_1cm = j.at("human_stances_over_1cm").get<int>();
   q.max_stance_drift_m = j.at("max_stance_drift_m").get<double>();
+  q.planted_foot_frames = j.at("planted_foot_frames").get<int>();
+  q.planted_float_frames = j.at("planted_float_frames").get<int>();
+  q.planted_sole_height_mean_m = j.at("planted_sole_height_mean_m").get<double>();
+  q.planted_sole_height_max_m = j.at("planted_sole_height_max_m").get<double>();
   q.peak_joint_speed_rad_s = j.at("peak_joint_speed_rad_s").get<double>();
   q.peak_joint = j.at("peak_joint").get<std::string>();
   q.non_converged_frames = j.at("non_converged_frames").get<std::vector<int>>();
@@ -125,14 +156,21 @@ json SummaryJson(const retarget::QualitySummary& s) {
           {"feet_mean_error_m", s.feet_mean_error_m},
           {"pelvis_mean_error_m", s.pelvis_mean_error_m},
           {"mean_error_m", s.mean_error_m},
-          {"joint_limit_violations", s.joint_limit_violations},
-          {"robot_feet", ArtifactsJson(s.robot)},
-          {"robot_sole_sites", ArtifactsJson(s.robot_sole_sites)},
+          {"by_construction", ByConstructionJson(s.joint_limit_violations, s.robot, s.robot_sole_sites)},
+          {"joint_limit_active_frames", s.joint_limit_active_frames},
+          {"joint_limit_active_fraction", s.joint_limit_active_fraction},
+          {"robot_feet", RobotArtifactsJson(s.robot)},
+          {"robot_sole_sites", RobotArtifactsJson(s.robot_sole_sites)},
           {"human_feet", ArtifactsJson(s.human)},
           {"stances", s.stances},
           {"stances_over_1cm", s.stances_over_1cm},
           {"human_stances_over_1cm", s.human_stances_over_1cm},
           {"max_stance_drift_m", s.max_stance_drift_m},
+          {"planted_foot_frames", s.planted_foot_frames},
+          {"planted_float_frames", s.planted_float_frames},
+          {"planted_float_fraction", s.planted_float_fraction},
+          {"planted_sole_height_mean_m", s.planted_sole_height_mean_m},
+          {"planted_sole_height_max_m", s.planted_sole_height_max_m},
           {"peak_joint_speed_rad_s", s.peak_joint_speed_rad_s},
           {"non_converged_frames", s.non_converged_frames},
           {"clips_with_non_converged_frames", s.clips_with_non_converged_frames},
@@ -151,8 +189,8 @@ std::string ReportMarkdown(const retarget::QualitySummary& s, const std::vector<
   md << "## Pooled\n\n| quantity | value |\n| --- | --- |\n";
   std::snprintf(line, sizeof line,
                 "| mean keypoint error, feet | %.4f m |\n| mean keypoint error, pelvis | %.4f m |\n"
-                "| mean keypoint error, all | %.4f m |\n| joint-limit violations | %lld |\n"
-                "| Penetrate robot / human | %.3f / %.3f mm |\n| Float robot / human | %.3f / %.3f mm |\n"
+                "| mean keypoint error, all | %.4f m |\n| joint-limit violations (by construction: IK bounds) | %lld |\n"
+                "| Penetrate robot (by construction: ground alignment) / human | %.3f / %.3f mm |\n| Float robot / human | %.3f / %.3f mm |\n"
                 "| Skate robot / human | %.4f / %.4f mm/frame |\n| stances (> 1 cm drift: robot foot, human toe) | %d (%d, %d) |\n"
                 "| largest stance drift | %.4f m |\n| peak joint speed | %.2f rad/s |\n"
                 "| IK frames not converged | %lld (in %d clips) |\n| frames held by the speed limit | %lld |\n\n",
@@ -161,21 +199,28 @@ std::string ReportMarkdown(const retarget::QualitySummary& s, const std::vector<
                 s.stances_over_1cm, s.human_stances_over_1cm, s.max_stance_drift_m, s.peak_joint_speed_rad_s, s.non_converged_frames,
                 s.clips_with_non_converged_frames, s.speed_limited_frames);
   md << line;
+  std::snprintf(line, sizeof line,
+                "Planted human feet: %lld frame-foot pairs; the robot foot's lowest sole point above 2 cm in %lld (%.2f %%), "
+                "its height mean %.4f m, max %.4f m. Frames with a joint at a range bound: %lld (%.2f %%).\n\n",
+                s.planted_foot_frames, s.planted_float_frames, 100.0 * s.planted_float_fraction, s.planted_sole_height_mean_m,
+                s.planted_sole_height_max_m, s.joint_limit_active_frames, 100.0 * s.joint_limit_active_fraction);
+  md << line;
   md << "Per keypoint (mean, m):";
   for (std::size_t k = 0; k < s.keypoint_names.size(); ++k) {
     std::snprintf(line, sizeof line, " %s %.4f%s", s.keypoint_names[k].c_str(), s.keypoint_mean_error_m[k],
                   k + 1 < s.keypoint_names.size() ? "," : ".\n\n");
     md << line;
   }
-  md << "## Per clip\n\n| clip | frames | feet m | pelvis m | all m | limit viol. | pen. robot/human | float robot/human "
-        "| skate robot/human | max stance drift m | peak speed rad/s | not converged |\n"
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  md << "## Per clip\n\n| clip | frames | feet m | pelvis m | all m | limit viol. (by constr.) | pen. robot (by constr.)/human "
+        "| float robot/human | skate robot/human | max stance drift m | planted float frames | peak speed rad/s | not converged |\n"
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const retarget::ClipQuality& q : clips) {
     std::snprintf(line, sizeof line,
-                  "| %s | %d | %.4f | %.4f | %.4f | %d | %.2f / %.2f | %.2f / %.2f | %.3f / %.3f | %.4f | %.1f (%s) | %zu |\n",
+                  "| %s | %d | %.4f | %.4f | %.4f | %d | %.2f / %.2f | %.2f / %.2f | %.3f / %.3f | %.4f | %d / %d | %.1f (%s) | %zu |\n",
                   q.id.c_str(), q.frames, q.feet_mean_error_m, q.pelvis_mean_error_m, q.mean_error_m,
                   q.joint_limit_violations, q.robot.penetrate_mm, q.human.penetrate_mm, q.robot.float_mm, q.human.float_mm,
-                  q.robot.skate_mm, q.human.skate_mm, q.max_stance_drift_m, q.peak_joint_speed_rad_s, q.peak_joint.c_str(),
+                  q.robot.skate_mm, q.human.skate_mm, q.max_stance_drift_m, q.planted_float_frames, q.planted_foot_frames,
+                  q.peak_joint_speed_rad_s, q.peak_joint.c_str(),
                   q.non_converged_frames.size());
     md << line;
   }
@@ -216,7 +261,8 @@ void RunRetarget(const RetargetArgs& args) {
                          {"velocity_limit", args.velocity_limit},
                          {"max_joint_speed_rad_s", options.max_joint_speed},
                          {"max_iterations", options.max_iterations},
-                         {"convergence_tolerance", options.convergence_tolerance}};
+                         {"convergence_tolerance", options.convergence_tolerance},
+                         {"quality_version", kQualityVersion}};
   const fs::path settings_path = out / "retarget.json";
   if (fs::exists(settings_path) && !args.overwrite) {
     const json previous = json::parse(ReadFileToString(settings_path.string()), nullptr, false);
@@ -280,10 +326,12 @@ void RunRetarget(const RetargetArgs& args) {
     qualities.push_back(QualityFromJson(j));
   }
   const retarget::QualitySummary summary = retarget::SummarizeQuality(qualities);
-  std::printf("retarget: keypoint error feet %.4f m, pelvis %.4f m, all %.4f m; joint-limit violations %lld; "
-              "skate robot %.4f / human %.4f mm/frame, penetrate %.3f / %.3f mm\n",
-              summary.feet_mean_error_m, summary.pelvis_mean_error_m, summary.mean_error_m, summary.joint_limit_violations,
-              summary.robot.skate_mm, summary.human.skate_mm, summary.robot.penetrate_mm, summary.human.penetrate_mm);
+  std::printf("retarget: keypoint error feet %.4f m, pelvis %.4f m, all %.4f m; skate robot %.4f / human %.4f mm/frame; "
+              "planted human feet: robot sole above 2 cm in %lld of %lld, mean height %.4f m; by construction: joint-limit "
+              "violations %lld, robot penetrate %.3f mm\n",
+              summary.feet_mean_error_m, summary.pelvis_mean_error_m, summary.mean_error_m, summary.robot.skate_mm,
+              summary.human.skate_mm, summary.planted_float_frames, summary.planted_foot_frames, summary.planted_sole_height_mean_m,
+              summary.joint_limit_violations, summary.robot.penetrate_mm);
   if (summary.non_converged_frames > 0)
     std::printf("retarget: WARNING: %lld frames in %d clips did not converge (listed per clip in quality/<id>.json)\n",
                 summary.non_converged_frames, summary.clips_with_non_converged_frames);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace rfb::retarget {
 namespace {
@@ -9,6 +10,8 @@ namespace {
 constexpr double kPlantedHeightM = 0.02;
 constexpr double kPlantedSpeedMS = 0.05;
 constexpr int kMinStanceFrames = 3;
+constexpr double kPlantedFloatM = 0.02;   // a robot sole this high under a planted human foot floats
+constexpr double kAtBoundRad = 1e-6;      // a joint this close to a range bound is held by it
 
 // Robot heel and toe sites (columns of ReferenceMotion::sole_points: 0 left heel, 1 left toe,
 // 3 right heel, 4 right toe).
@@ -49,6 +52,7 @@ ClipQuality EvaluateReference(const std::string& id, const ReferenceMotion& ref,
   q.mean_error_m = all;
 
   // Joint limits and speeds, by joint name.
+  std::vector<char> at_bound(T, 0);
   for (std::size_t j = 0; j < ref.joint_names.size(); ++j) {
     const sim::Joint& joint = model.joints[model.FindJoint(ref.joint_names[j])];
     for (int t = 0; t < T; ++t) {
@@ -59,6 +63,7 @@ ClipQuality EvaluateReference(const std::string& id, const ReferenceMotion& ref,
           ++q.joint_limit_violations;
           q.max_limit_excess_rad = std::max(q.max_limit_excess_rad, excess);
         }
+        if (excess > -kAtBoundRad) at_bound[t] = 1;
       }
       const double speed = std::abs(ref.joint_vel(t, static_cast<Eigen::Index>(j)));
       if (speed > q.peak_joint_speed_rad_s) {
@@ -67,6 +72,8 @@ ClipQuality EvaluateReference(const std::string& id, const ReferenceMotion& ref,
       }
     }
   }
+
+  for (int t = 0; t < T; ++t) q.joint_limit_active_frames += at_bound[t];
 
   // Feet, same metric code at the same (source) frame times. The human's points are its ankle
   // joints (0.045 m above the sole) and toe joints (on it); the robot's are the same kind of
@@ -92,6 +99,8 @@ ClipQuality EvaluateReference(const std::string& id, const ReferenceMotion& ref,
   // Stances of the human feet and the robot feet's drift during them.
   const int toes[2] = {motion::kLeftFoot, motion::kRightFoot};
   const int S = static_cast<int>(human.rows());
+  const RowMatrix soles_at_source = ResampleLinear(ref.sole_points, ref.fps, source_fps);  // 6 sole sites
+  double planted_height_sum = 0.0;
   for (int s = 0; s < 2; ++s) {
     std::vector<char> planted(S, 0);
     for (int t = 0; t + 1 < S; ++t) {
@@ -131,10 +140,21 @@ ClipQuality EvaluateReference(const std::string& id, const ReferenceMotion& ref,
           human_drift = std::max(human_drift, std::hypot(p.x() - start.x(), p.z() - start.z()));
         }
         if (human_drift > 0.01) ++q.human_stances_over_1cm;
+        // The robot foot's lowest sole point while the human foot is planted.
+        for (int t = begin; t <= std::min(end, static_cast<int>(soles_at_source.rows()) - 1); ++t) {
+          double lowest = std::numeric_limits<double>::infinity();
+          for (int p = 0; p < 3; ++p) lowest = std::min(lowest, soles_at_source(t, 3 * (3 * s + p) + 2));
+          ++q.planted_foot_frames;
+          if (lowest > kPlantedFloatM) ++q.planted_float_frames;
+          planted_height_sum += lowest;
+          q.planted_sole_height_max_m = std::max(q.planted_sole_height_max_m, lowest);
+        }
       }
       begin = end + 1;
     }
   }
+
+  q.planted_sole_height_mean_m = q.planted_foot_frames > 0 ? planted_height_sum / q.planted_foot_frames : 0.0;
 
   // IK diagnostics.
   double iterations = 0.0;
@@ -163,6 +183,11 @@ QualitySummary SummarizeQuality(const std::vector<ClipQuality>& clips) {
     s.pelvis_mean_error_m += c.pelvis_mean_error_m * c.frames;
     s.mean_error_m += c.mean_error_m * c.frames;
     s.joint_limit_violations += c.joint_limit_violations;
+    s.joint_limit_active_frames += c.joint_limit_active_frames;
+    s.planted_foot_frames += c.planted_foot_frames;
+    s.planted_float_frames += c.planted_float_frames;
+    s.planted_sole_height_mean_m += c.planted_sole_height_mean_m * c.planted_foot_frames;
+    s.planted_sole_height_max_m = std::max(s.planted_sole_height_max_m, c.planted_sole_height_max_m);
     robot.push_back({c.robot, c.source_frames});
     soles.push_back({c.robot_sole_sites, c.source_frames});
     human.push_back({c.human, c.source_frames});
@@ -180,6 +205,11 @@ QualitySummary SummarizeQuality(const std::vector<ClipQuality>& clips) {
   s.feet_mean_error_m /= n;
   s.pelvis_mean_error_m /= n;
   s.mean_error_m /= n;
+  s.joint_limit_active_fraction = static_cast<double>(s.joint_limit_active_frames) / n;
+  if (s.planted_foot_frames > 0) {
+    s.planted_float_fraction = static_cast<double>(s.planted_float_frames) / static_cast<double>(s.planted_foot_frames);
+    s.planted_sole_height_mean_m /= static_cast<double>(s.planted_foot_frames);
+  }
   s.robot = metrics::PoolArtifacts(robot);
   s.robot_sole_sites = metrics::PoolArtifacts(soles);
   s.human = metrics::PoolArtifacts(human);

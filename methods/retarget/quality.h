@@ -3,7 +3,10 @@
 //   keypoint error   distance of each robot keypoint site to its scaled human target, per
 //                    keypoint (mean and max over frames), and the means over the feet (toes),
 //                    the pelvis and all keypoints; metres
-//   joint limits     frame-joint pairs outside the model's range (any excess above 1e-9 rad)
+//   joint limits     frame-joint pairs outside the model's range (any excess above 1e-9 rad):
+//                    0 by construction (the IK's box constraints keep every joint in range), so
+//                    reported under "by construction" only; what can move is how often the IK
+//                    needs its bounds: frames with a joint at a bound of its range (1e-6 rad)
 //   feet             Penetrate, Float, Skate (bench/metrics/physics_artifacts.h, the same code for
 //                    both) of the human source (HumanML3D feet: ankle joints 0.045 m above the
 //                    sole, toe joints on it; Y-up) and of the robot's corresponding points
@@ -16,6 +19,12 @@
 //                    horizontal distance the robot's toe site moves from where it was at the
 //                    start of the stance (and how many stances the human toe itself drifts
 //                    more than 1 cm in)
+//   planted feet     per source frame and foot inside a human stance (below), the height of the
+//                    robot foot's lowest sole point (heel, toe, sole-centre sites, resampled to the
+//                    source frame times): frames where it floats above 2 cm, its mean and max.
+//                    (The robot's Penetrate is 0 by construction: the ground alignment puts the
+//                    lowest sole point of the clip on z = 0; it is reported under "by
+//                    construction" only. These are the foot-height quantities that can move.)
 //   joint speed      peak |joint_vel| and the joint where it happens
 //   IK               frames flagged as not converged (listed), frames held by the speed limit,
 //                    mean iterations
@@ -42,15 +51,20 @@ struct ClipQuality {
   double feet_mean_error_m = 0.0;    // both toes
   double pelvis_mean_error_m = 0.0;
   double mean_error_m = 0.0;         // all keypoints
-  int joint_limit_violations = 0;
+  int joint_limit_violations = 0;   // by construction 0 (IK box constraints)
   double max_limit_excess_rad = 0.0;
-  metrics::PhysicsArtifacts robot;   // ankle-roll and toe sites, at the source frame times
+  int joint_limit_active_frames = 0;  // output frames with some joint within 1e-6 rad of a range bound
+  metrics::PhysicsArtifacts robot;  // penetrate_mm: by construction 0 (ground alignment)   // ankle-roll and toe sites, at the source frame times
   metrics::PhysicsArtifacts robot_sole_sites;  // heel and toe sites, at the source frame times
   metrics::PhysicsArtifacts human;
   int stances = 0;
   int stances_over_1cm = 0;
   int human_stances_over_1cm = 0;    // stances whose human toe itself drifts more than 1 cm
   double max_stance_drift_m = 0.0;
+  int planted_foot_frames = 0;       // source frame x foot pairs inside a human stance
+  int planted_float_frames = 0;      // of those, the robot foot's lowest sole point above 2 cm
+  double planted_sole_height_mean_m = 0.0;  // that height, mean over the planted pairs
+  double planted_sole_height_max_m = 0.0;
   double peak_joint_speed_rad_s = 0.0;
   std::string peak_joint;
   std::vector<int> non_converged_frames;
@@ -70,9 +84,15 @@ struct QualitySummary {
   std::vector<double> keypoint_mean_error_m;
   double feet_mean_error_m = 0.0, pelvis_mean_error_m = 0.0, mean_error_m = 0.0;
   long long joint_limit_violations = 0;
+  long long joint_limit_active_frames = 0;
+  double joint_limit_active_fraction = 0.0;  // of the output frames
   metrics::PhysicsArtifacts robot, robot_sole_sites, human;
   int stances = 0, stances_over_1cm = 0, human_stances_over_1cm = 0;
   double max_stance_drift_m = 0.0;
+  long long planted_foot_frames = 0, planted_float_frames = 0;
+  double planted_float_fraction = 0.0;       // planted_float_frames / planted_foot_frames
+  double planted_sole_height_mean_m = 0.0;   // weighted by planted pairs
+  double planted_sole_height_max_m = 0.0;
   double peak_joint_speed_rad_s = 0.0;
   long long non_converged_frames = 0;
   int clips_with_non_converged_frames = 0;

@@ -68,7 +68,19 @@ TEST(RetargetCli, WritesReferencesAndReportAndResumes) {
   // The report: JSON and Markdown, pooled and per clip.
   const nlohmann::json report = nlohmann::json::parse(ReadFileToString(out + "/report.json"));
   EXPECT_EQ(report["summary"]["clips"], 3);
-  EXPECT_EQ(report["summary"]["joint_limit_violations"], 0);
+  // By construction 0 (IK bounds, ground alignment): reported under by_construction only.
+  EXPECT_EQ(report["summary"]["by_construction"]["joint_limit_violations"], 0);
+  EXPECT_EQ(report["summary"]["by_construction"]["robot_sole_sites_penetrate_mm"], 0.0);
+  EXPECT_FALSE(report["summary"].contains("joint_limit_violations"));
+  EXPECT_FALSE(report["summary"]["robot_feet"].contains("penetrate_mm"));
+  EXPECT_TRUE(report["summary"]["human_feet"].contains("penetrate_mm"));
+  // The quantities that can move, for regression baselines.
+  EXPECT_GT(report["summary"]["planted_foot_frames"].get<long long>(), 0);
+  const double fraction = report["summary"]["planted_float_fraction"].get<double>();
+  EXPECT_GE(fraction, 0.0);
+  EXPECT_LE(fraction, 1.0);
+  EXPECT_TRUE(report["summary"].contains("planted_sole_height_mean_m"));
+  EXPECT_TRUE(report["summary"].contains("joint_limit_active_fraction"));
   EXPECT_LT(report["summary"]["feet_mean_error_m"].get<double>(), 0.05);
   EXPECT_EQ(report["clips"].size(), 3u);
   EXPECT_TRUE(report["clips"][0].contains("non_converged_frames"));

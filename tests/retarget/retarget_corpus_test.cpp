@@ -47,9 +47,41 @@ TEST(RetargetCorpus, FeetAndPelvisWithinFiveCentimetres) {
   EXPECT_GT(s.feet_mean_error_m, 0.0);  // the targets are not the robot's own positions
 }
 
-TEST(RetargetCorpus, FeetPenetrateNoMoreThanTheHumanSource) {
+// The robot's Penetrate is 0 by construction (the ground alignment puts the lowest sole point of
+// a clip on z = 0); what can move is how high the robot's sole is while the human foot is planted.
+TEST(RetargetCorpus, PlantedHumanFeetKeepTheRobotSoleOnTheFloor) {
   const QualitySummary& s = Corpus().summary;
-  EXPECT_LE(s.robot.penetrate_mm, s.human.penetrate_mm + 1e-6);
+  RecordProperty("planted_float_fraction", std::to_string(s.planted_float_fraction));
+  RecordProperty("planted_sole_height_mean_m", std::to_string(s.planted_sole_height_mean_m));
+  EXPECT_EQ(s.robot.penetrate_mm, 0.0);  // by construction
+  EXPECT_GT(s.planted_foot_frames, 1000);
+  EXPECT_LT(s.planted_float_fraction, 0.01);  // measured 0
+  EXPECT_LT(s.planted_sole_height_mean_m, 0.005);  // measured 0.0017 m
+  EXPECT_LT(s.planted_sole_height_max_m, 0.10);
+}
+
+// The planted-foot quantities move with the robot's feet: a left foot raised 3 cm floats in every
+// planted left-foot frame, a right foot untouched keeps its count.
+TEST(RetargetCorpus, PlantedFloatCountsARaisedFoot) {
+  const Retargeter retargeter(G1Options());
+  const motion::CorpusClip clip = test::GroundedCorpusClips(40).front();
+  ReferenceMotion ref = retargeter.Retarget(clip.joints, clip.id);
+  const ClipQuality before = EvaluateReference(clip.id, ref, clip.joints, 20.0, retargeter.model());
+  ASSERT_GT(before.planted_foot_frames, 0);
+  for (int p = 0; p < 3; ++p) ref.sole_points.col(3 * p + 2).array() += 0.03;  // left heel, toe, sole
+  const ClipQuality raised = EvaluateReference(clip.id, ref, clip.joints, 20.0, retargeter.model());
+  EXPECT_EQ(raised.planted_foot_frames, before.planted_foot_frames);
+  EXPECT_GT(raised.planted_float_frames, before.planted_float_frames);
+  EXPECT_GE(raised.planted_sole_height_max_m, 0.03);
+  EXPECT_GT(raised.planted_sole_height_mean_m, before.planted_sole_height_mean_m);
+}
+
+// How often the IK holds a joint at a bound of its range: a quantity that can move (the count of
+// violations is 0 by construction).
+TEST(RetargetCorpus, JointsAtTheirBoundsInFewFrames) {
+  const QualitySummary& s = Corpus().summary;
+  RecordProperty("joint_limit_active_fraction", std::to_string(s.joint_limit_active_fraction));
+  EXPECT_LT(s.joint_limit_active_fraction, 0.4);  // measured 0.294
 }
 
 TEST(RetargetCorpus, PlantedHumanFeetKeepTheRobotFeetPlanted) {
