@@ -141,8 +141,8 @@ TEST(EngineParityCli, JsonReportAndExitCodes) {
   const auto report = nlohmann::json::parse(run.output.substr(run.output.find('{')));
   ASSERT_EQ(report["scenarios"].size(), 2u);
   EXPECT_EQ(report["scenarios"][0]["id"], "limits");
-  EXPECT_TRUE(report["scenarios"][0]["metrics"].contains("mujoco.limit_violations"));
-  EXPECT_TRUE(report["scenarios"][0]["metrics"].contains("bullet.max_applied_over_limit"));
+  for (Engine e : {Engine::kBullet, Engine::kMuJoCo})
+    EXPECT_EQ(report["scenarios"][0]["metrics"].contains(std::string(ToString(e)) + ".max_applied_over_limit"), EngineAvailable(e));
   EXPECT_EQ(run.exit_code, report["passed"].get<bool>() ? 0 : 1) << run.output;
   if (!BothEnginesBuilt()) {
     EXPECT_FALSE(report["passed"].get<bool>());

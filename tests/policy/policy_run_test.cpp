@@ -291,7 +291,11 @@ TEST(PolicyRun, RolloutFileHoldsEveryControlStep) {
   EXPECT_DOUBLE_EQ(j["distance_travelled"].get<double>(), r.distance_travelled);
   EXPECT_EQ(j["observation"]["size"], 47);
   EXPECT_NE(j["policy"].get<std::string>().find("module_state"), std::string::npos);
-  EXPECT_LE(j["pd"]["max_applied_over_limit"].get<double>(), 1.0);
+  // What the engine applied (read back), every simulation step: 20 control steps x decimation 4.
+  EXPECT_EQ(j["pd"]["engine_applied"]["steps"], 80);
+  EXPECT_EQ(j["pd"]["engine_applied"]["limit_violations"], 0);
+  EXPECT_EQ(j["pd"]["engine_applied"]["unactuated_force_steps"], 0);
+  EXPECT_DOUBLE_EQ(j["pd"]["engine_applied"]["max_over_limit"].get<double>(), r.applied.max_over_limit);
 }
 
 // A policy that asks for far more than the motors give: torques clamped at every step, the robot
@@ -308,6 +312,10 @@ TEST(PolicyRun, SaturatingPolicyIsClampedAndTheFallIsReported) {
     EXPECT_GT(r.pd.max_requested_ratio, 1.0) << e;
     EXPECT_LE(r.pd.max_applied_ratio, 1.0) << e;
     EXPECT_GT(r.pd.saturated_steps, 0) << e;
+    // The engine applied the limit, never more (read back from it at every simulation step).
+    EXPECT_EQ(r.applied.steps, r.sim_steps) << e;
+    EXPECT_EQ(r.applied.violations, 0) << e;
+    EXPECT_NEAR(r.applied.max_over_limit, 1.0, 1e-9) << e;
     for (const VecX& tau : r.torque)
       for (int i = 0; i < tau.size(); ++i) {
         const sim::PdJointGains& g = s.plan.gains.joints[static_cast<size_t>(i)];

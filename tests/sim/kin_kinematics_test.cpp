@@ -10,7 +10,9 @@
 #include <filesystem>
 
 #include "sim/kin/configuration_sampler.h"
+#ifdef RFB_WITH_MUJOCO
 #include "sim/mujoco/mujoco_model.h"
+#endif
 #include "tests/test_support.h"
 
 namespace rfb::sim {
@@ -121,6 +123,7 @@ TEST(KinKinematics, FreeJointUsesWorldLinearAndBodyAngularVelocity) {
   EXPECT_TRUE(jacp.rightCols<3>().isApprox(expected_rot, 1e-15)) << jacp;
 }
 
+#ifdef RFB_WITH_MUJOCO
 // Maximum absolute difference between our results and libmujoco's at random configurations.
 struct MujocoComparison {
   double body_position = 0, body_rotation = 0, site_position = 0, com = 0;
@@ -244,6 +247,7 @@ TEST(KinKinematics, MatchesMujocoOnG1Mjlab) {
   ASSERT_EQ(mj->nq, 36);
   ExpectMatchesMujoco(*mj);
 }
+#endif  // RFB_WITH_MUJOCO
 
 TEST(KinKinematics, SamplerIsDeterministicAndInRange) {
   const RobotModel model = SlideHingeModel();

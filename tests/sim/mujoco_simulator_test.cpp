@@ -1,4 +1,5 @@
 // The MuJoCo backend against closed-form physics and against its own interface contract.
+#ifdef RFB_WITH_MUJOCO  // the whole file asks libmujoco
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -370,3 +371,4 @@ TEST(MujocoSimulator, RejectedModelIsAnInputError) {
 
 }  // namespace
 }  // namespace rfb::sim
+#endif  // RFB_WITH_MUJOCO

@@ -1,6 +1,7 @@
 // sim/mujoco/mjcf_writer: the model the MuJoCo backend compiles from a RobotModel equals, field
 // by field, what libmujoco 2.2.2 compiles from the source file itself (through sim/mujoco's
 // 2.2.2 compatibility rewrite, which does not use the project's importer).
+#ifdef RFB_WITH_MUJOCO  // the whole file asks libmujoco
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -166,3 +167,4 @@ TEST(MujocoWriter, MeshesTravelAsBinaryStl) {
 
 }  // namespace
 }  // namespace rfb::sim
+#endif  // RFB_WITH_MUJOCO

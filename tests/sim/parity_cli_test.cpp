@@ -4,10 +4,16 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "sim/env/simulator.h"
 #include "tests/test_support.h"
 
 namespace rfb {
 namespace {
+
+// `rfb model check` compares with libmujoco's own compile of the file: nothing to compare in a
+// build without MuJoCo.
+#define RFB_REQUIRE_MUJOCO() \
+  if (!sim::EngineAvailable(sim::Engine::kMuJoCo)) GTEST_SKIP() << "built without MuJoCo (RFB_WITH_MUJOCO=OFF): the model check needs libmujoco"
 
 std::string WriteFile(const std::string& dir, const std::string& name, const std::string& text) {
   const std::string path = dir + "/" + name;
@@ -55,6 +61,7 @@ TEST(ParityCli, InfoTable) {
 }
 
 TEST(ParityCli, CheckPassesWithExitCode0) {
+  RFB_REQUIRE_MUJOCO();
   const std::string path = WriteFile(test::TempDir(), "small.xml", SmallModel(1000));
   const test::CliResult r = test::RunCli("model check " + path);
   EXPECT_EQ(r.exit_code, 0) << r.output;
@@ -68,6 +75,7 @@ TEST(ParityCli, CheckPassesWithExitCode0) {
 }
 
 TEST(ParityCli, FailedComparisonExitsWith1) {
+  RFB_REQUIRE_MUJOCO();
   const std::string dir = test::TempDir();
   const std::string light = WriteFile(dir, "light.xml", SmallModel(1000));
   const std::string heavy = WriteFile(dir, "heavy.xml", SmallModel(3000));
@@ -78,6 +86,7 @@ TEST(ParityCli, FailedComparisonExitsWith1) {
 }
 
 TEST(ParityCli, WritesTheCompatibleFile) {
+  RFB_REQUIRE_MUJOCO();
   const std::string dir = test::TempDir();
   const std::string path = WriteFile(dir, "small.xml", SmallModel(1000));
   const test::CliResult r = test::RunCli("model check " + path + " --configurations 3 --write-compat " + dir + "/out.xml");
@@ -106,6 +115,7 @@ TEST(ParityCli, BadInputExitsWith2) {
 }
 
 TEST(ParityCli, UnitreeG1UrdfChecks) {
+  RFB_REQUIRE_MUJOCO();
   RFB_REQUIRE_EXTERNAL(path, "models/unitree_g1/g1_29dof_rev_1_0.urdf");
   const test::CliResult r = test::RunCli("model check " + path + " --configurations 10");
   EXPECT_EQ(r.exit_code, 0) << r.output;

@@ -1,6 +1,7 @@
 // Parity of the project's importers + kinematics with MuJoCo 2.2.2's compiler, for every G1 file,
 // Debian's humanoid and the project's own G1; that the checks fail when they should; and the
 // 2.2.2-compatible conversion of MuJoCo 3 attributes.
+#ifdef RFB_WITH_MUJOCO  // the whole file asks libmujoco
 #include "sim/mujoco/parity.h"
 
 #include <gtest/gtest.h>
@@ -236,3 +237,4 @@ TEST(Mujoco222Compat, InlinesIncludesAndRejectsCycles) {
 
 }  // namespace
 }  // namespace rfb::sim
+#endif  // RFB_WITH_MUJOCO

@@ -5,8 +5,10 @@
 
 #include <fstream>
 
+#ifdef RFB_WITH_MUJOCO
 #include "sim/mujoco/mujoco_model.h"
 #include "sim/mujoco/parity.h"
+#endif
 #include "sim/util/error.h"
 #include "tests/test_support.h"
 
@@ -19,6 +21,7 @@ std::string WriteFile(const std::string& dir, const std::string& name, const std
   return path;
 }
 
+#ifdef RFB_WITH_MUJOCO
 void ExpectParity(const std::string& path, const UrdfOptions& options = {}) {
   const RobotModel model = LoadUrdf(path, options);
   ModelParityOptions parity;
@@ -29,6 +32,7 @@ void ExpectParity(const std::string& path, const UrdfOptions& options = {}) {
   for (const std::string& note : report.notes)
     if (note.find("not built") != std::string::npos) ADD_FAILURE() << note;
 }
+#endif  // RFB_WITH_MUJOCO
 
 // Fixed joints at several depths (fused, mass merged or discarded at the world), a link without
 // <inertial> whose mass comes from its collision primitives, continuous / prismatic / revolute
@@ -80,6 +84,7 @@ constexpr const char* kMixedUrdf = R"(<?xml version="1.0"?>
 </robot>
 )";
 
+#ifdef RFB_WITH_MUJOCO  // comparisons with MuJoCo's own URDF compiler
 TEST(UrdfImporter, MixedModelMatchesMujoco) {
   const std::string path = WriteFile(test::TempDir(), "mixed.urdf", kMixedUrdf);
   ExpectParity(path);
@@ -145,6 +150,8 @@ TEST(UrdfImporter, UnitreeG1MatchesMujocoFixedBase) {
     }
 }
 
+#endif  // RFB_WITH_MUJOCO
+
 TEST(UrdfImporter, UnitreeG1FloatingBase) {
   RFB_REQUIRE_EXTERNAL(path, "models/unitree_g1/g1_29dof_rev_1_0.urdf");
   UrdfOptions options;
@@ -170,7 +177,6 @@ void ExpectError(const std::string& xml, const std::string& where, const std::st
 }
 
 constexpr const char* kLink = R"(<link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>)";
-
 TEST(UrdfImporter, BadInputNamesFileAndLine) {
   ExpectError("<robot name=\"r\">\n<link name=\"a\">\n</robot>\n", "2", "malformed XML");  // tinyxml2: the unclosed element
   ExpectError(std::string("<robot name=\"r\">\n") + kLink + "\n<link name=\"b\"/>\n"
