@@ -104,8 +104,10 @@ TEST_F(EvalGenMultiModality, ZeroForIdenticalRepeatsAndGrowsWithNoise) {
     std::printf("noise %.2f std: MultiModality %.4f ± %.4f\n", sigmas[i], scores.back(),
                 row.metrics.multimodality->ci95);
   }
-  EXPECT_EQ(scores[0], 0.0);
-  EXPECT_GT(scores[1], 0.0);
+  // Identical repeats: 0 up to float round-off (an optimised BLAS may round a row differently at
+  // another position of a batch: ~1e-6 here), far below what noise of 0.1 std gives.
+  EXPECT_LT(scores[0], 1e-4);
+  EXPECT_GT(scores[1], 100 * scores[0] + 1e-3);
   EXPECT_GT(scores[2], scores[1]);
 }
 

@@ -106,8 +106,6 @@ std::string ReplaceWords(const std::string& text, const std::map<std::string, st
 
 std::string CI(const metrics::MeanCI& m, int digits = 3) { return Format("%.*f ± %.*f", digits, m.mean, digits, m.ci95); }
 
-
-
 }  // namespace
 
 std::optional<motion::Caption> HeldOutParaphrase(const motion::Caption& caption) {
