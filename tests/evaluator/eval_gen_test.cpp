@@ -99,6 +99,9 @@ TEST_F(EvalGenMultiModality, ZeroForIdenticalRepeatsAndGrowsWithNoise) {
     WriteMotions(motions, dataset_, sigmas[i], kTexts, kSamples);
     const tables::GenerationTableRow row = EvalGen(motions);
     ASSERT_TRUE(row.metrics.multimodality.has_value());
+    // The method's motion per caption is redrawn from its generations: the motion alone, or it
+    // and its 20 repeats.
+    EXPECT_EQ(row.metrics.protocol.redrawn, "generations (pools of 1-21 per caption), crops");
     scores.push_back(row.metrics.multimodality->mean);
     ASSERT_TRUE(std::isfinite(scores.back()));
     std::printf("noise %.2f std: MultiModality %.4f ± %.4f\n", sigmas[i], scores.back(),

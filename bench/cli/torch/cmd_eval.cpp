@@ -22,8 +22,9 @@
 // fewer is an InputError naming the directory and the counts. Without multimodal/ the column is
 // left out ("--"). --mm-pairs P (P < S) pairs per caption.
 // The protocol (bench/tables/torch/generation_harness.h): FID of both rows against the split's
-// motions cropped once; each replication re-crops the real motions (Ground-Truth) and the
-// generated ones (the method). The table records what ran (pairs, Diversity pairs, MultiModality
+// motions cropped once; each replication re-crops the real motions (Ground-Truth) and draws, for
+// the method, one of each caption's generations (new_joint_vecs/<id>.npy and its repeats in
+// multimodal/<id>/, when there are) and a fresh crop of it. The table records what ran (pairs, Diversity pairs, MultiModality
 // sizes) and marks where it falls short of the reference protocol.
 #include <algorithm>
 #include <cstdio>
@@ -146,7 +147,15 @@ void RunEvalGen(const EvalGenArgs& args) {
   std::fprintf(stderr, "eval gen: encoding %zu captions (their motions: re-cropped each replication)\n", clips.size());
   const Eigen::MatrixXd text = model.EncodeTexts(captions);
   std::vector<Eigen::MatrixXd> multimodality_groups;
-  if (const std::optional<RepeatedGenerations> repeated = LoadRepeatedGenerations(args.motions, generated, args.multimodality)) {
+  // Each caption's pool of generations: its motion, and its repeats when it has them.
+  std::vector<std::vector<const motion::Features*>> pools;
+  for (const motion::Features* f : features) pools.push_back({f});
+  const std::optional<RepeatedGenerations> repeated = LoadRepeatedGenerations(args.motions, generated, args.multimodality);
+  if (repeated) {
+    for (size_t g = 0; g < repeated->ids.size(); ++g) {
+      const auto it = std::find_if(clips.begin(), clips.end(), [&](const motion::MotionClip* c) { return c->id == repeated->ids[g]; });
+      for (const motion::Features& sample : repeated->samples[g]) pools[static_cast<size_t>(it - clips.begin())].push_back(&sample);
+    }
     std::vector<const motion::Features*> samples;
     for (const std::vector<motion::Features>& group : repeated->samples) {
       for (const motion::Features& sample : group) samples.push_back(&sample);
@@ -169,7 +178,7 @@ void RunEvalGen(const EvalGenArgs& args) {
   tables::GenerationTableRow ground_truth{"Ground-Truth", tables::GroundTruthMetrics(model, real, args.seed, args.replications),
                                           PooledArtifacts(real_clips)};
   const std::string name = args.name.empty() ? std::filesystem::path(args.motions).filename().string() : args.name;
-  tables::GenerationTableRow method{name, tables::MethodMetrics(model, real, text, features, args.seed, args.replications,
+  tables::GenerationTableRow method{name, tables::MethodMetrics(model, real, text, pools, args.seed, args.replications,
                                                                 multimodality_groups, args.multimodality),
                                     PooledArtifacts(clips)};
 

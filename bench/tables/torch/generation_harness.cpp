@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <map>
 #include <random>
 
@@ -110,24 +111,35 @@ GenerationMetrics GroundTruthMetrics(const Evaluator& evaluator, const EncodedSp
 }
 
 GenerationMetrics MethodMetrics(const Evaluator& evaluator, const EncodedSplit& split, const Eigen::MatrixXd& text,
-                                const std::vector<const motion::Features*>& motions, std::uint64_t seed, int replications,
+                                const std::vector<std::vector<const motion::Features*>>& generations, std::uint64_t seed, int replications,
                                 const std::vector<Eigen::MatrixXd>& multimodality, const metrics::MultiModalityOptions& multimodality_options) {
-  if (static_cast<size_t>(text.rows()) != motions.size())
-    throw std::invalid_argument(fmt::format("MethodMetrics: {} captions for {} motions", text.rows(), motions.size()));
+  if (static_cast<size_t>(text.rows()) != generations.size())
+    throw std::invalid_argument(fmt::format("MethodMetrics: {} captions for {} generation pools", text.rows(), generations.size()));
+  size_t smallest = SIZE_MAX, largest = 0;
+  for (const auto& pool : generations) {
+    if (pool.empty()) throw std::invalid_argument("MethodMetrics: a caption without a generated motion");
+    smallest = std::min(smallest, pool.size());
+    largest = std::max(largest, pool.size());
+  }
   GenerationMetricOptions options;
   options.replications = replications;
   options.seed = seed;
-  options.diversity.pairs = DiversityPairs(static_cast<Eigen::Index>(motions.size()));
+  options.diversity.pairs = DiversityPairs(static_cast<Eigen::Index>(generations.size()));
   options.multimodality = multimodality_options;
-  options.redrawn = "crops of the generated motions";
-  std::vector<std::pair<int, int>> ranges;
-  for (const motion::Features* m : motions) ranges.emplace_back(0, static_cast<int>(m->rows()));
+  options.redrawn = largest > 1 ? fmt::format("generations (pools of {}-{} per caption), crops", smallest, largest)
+                                : "crops of the generated motions";
   return EvaluateGeneration(
       [&](int replication) {
         std::mt19937_64 rng = DrawStream(seed, replication);
+        std::vector<const motion::Features*> drawn;
+        std::vector<std::pair<int, int>> ranges;
+        for (const auto& pool : generations) {
+          drawn.push_back(pool.size() > 1 ? pool[metrics::UniformIndex(rng, pool.size())] : pool.front());
+          ranges.emplace_back(0, static_cast<int>(drawn.back()->rows()));
+        }
         GenerationDraw d;
         d.text = text;
-        d.generated = EncodeRandomCrops(evaluator, motions, ranges, rng);
+        d.generated = EncodeRandomCrops(evaluator, drawn, ranges, rng);
         d.multimodality = multimodality;
         return d;
       },

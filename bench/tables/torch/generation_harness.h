@@ -11,9 +11,10 @@
 // Ground-Truth row: each replication draws one caption per clip (as T2M's loader), a fresh
 // random crop of its range (RandomCrop in methods/evaluator/inputs.h) and a fresh shuffle, so
 // its FID against the reference is the sampling floor.
-// A method's row: caption i with generated motion i; each replication takes a fresh random crop
-// of every generated motion, so the method's FID has a spread. MultiModality groups (repeated
-// generations per caption) are encoded once; their draws are the metric's own.
+// A method's row: caption i with a generated motion for it; each replication draws one of the
+// caption's generations (its pool: the generation and any repeats) and a fresh random crop of it,
+// so the method's FID has a spread. MultiModality groups (repeated generations per caption) are
+// encoded once; their draws are the metric's own.
 // Diversity uses 300 pairs, or N - 1 for a set of N <= 300 (recorded as a shortfall).
 #pragma once
 
@@ -52,11 +53,12 @@ int DiversityPairs(Eigen::Index samples);
 GenerationMetrics GroundTruthMetrics(const evaluator::Evaluator& evaluator, const EncodedSplit& split, std::uint64_t seed,
                                      int replications = metrics::kDefaultReplications);
 
-// A method's row: `text` (N x 512) matched row by row with `motions` (N feature matrices, raw
-// HumanML3D features), FID against `split.reference_motion`. `multimodality`: optional groups
-// of repeated generations (samples x 512 each), scored with `multimodality_options`.
+// A method's row: `text` (N x 512) matched row by row with `generations` (N pools of at least
+// one generated motion each, raw HumanML3D features), FID against `split.reference_motion`.
+// `multimodality`: optional groups of repeated generations (samples x 512 each), scored with
+// `multimodality_options`.
 GenerationMetrics MethodMetrics(const evaluator::Evaluator& evaluator, const EncodedSplit& split, const Eigen::MatrixXd& text,
-                                const std::vector<const motion::Features*>& motions, std::uint64_t seed,
+                                const std::vector<std::vector<const motion::Features*>>& generations, std::uint64_t seed,
                                 int replications = metrics::kDefaultReplications,
                                 const std::vector<Eigen::MatrixXd>& multimodality = {},
                                 const metrics::MultiModalityOptions& multimodality_options = {});
