@@ -127,6 +127,7 @@ std::string GenerationTableMarkdown(const GenerationTable& table) {
   out += "\nmean ± 1.96·std/√n over n replications (" + replications +
          "); Penetrate and Float: mean over frames, mm; Skate: foot sliding in contact, mm per frame; "
          "-- = not measured.\n";
+  if (!table.note.empty()) out += "\nNote: " + table.note + "\n";
   return out;
 }
 
@@ -178,7 +179,9 @@ nlohmann::json GenerationTableJson(const GenerationTable& table) {
                       {"skate_mm_per_frame", row.physics->skate_mm}};
     rows.push_back(std::move(r));
   }
-  return {{"table", "generation"}, {"title", table.title}, {"columns", ColumnNames()}, {"rows", std::move(rows)}};
+  json out = {{"table", "generation"}, {"title", table.title}, {"columns", ColumnNames()}, {"rows", std::move(rows)}};
+  if (!table.note.empty()) out["note"] = table.note;
+  return out;
 }
 
 std::string GenerationTableJsonText(const GenerationTable& table) { return GenerationTableJson(table).dump(2) + "\n"; }
@@ -190,6 +193,10 @@ GenerationTable GenerationTableFromJson(const nlohmann::json& j) {
   const json& title = Field(j, "title", "top level");
   if (!title.is_string()) throw std::invalid_argument("generation table JSON: title is not a string");
   table.title = title.get<std::string>();
+  if (const auto note = j.find("note"); note != j.end()) {
+    if (!note->is_string()) throw std::invalid_argument("generation table JSON: note is not a string");
+    table.note = note->get<std::string>();
+  }
   const json& rows = Field(j, "rows", "top level");
   if (!rows.is_array()) throw std::invalid_argument("generation table JSON: rows is not an array");
   for (std::size_t i = 0; i < rows.size(); ++i) {

@@ -89,17 +89,19 @@ struct GenerationTableRow {
 struct GenerationTable {
   std::string title;  // e.g. "Generation metrics on <dataset> test split"
   std::vector<GenerationTableRow> rows;
+  std::string note;   // a caveat on the whole table (e.g. scored with --allow-overlap); "" = none
 };
 
 // A Markdown table (GitHub pipe syntax) headed by "### <title>" when the title is set, one row
 // per method, each value "mean ± ci" with 3 decimals (as the paper prints them), then a line with
-// the replications and the physics units.
+// the replications and the physics units, and "Note: <note>" when the note is set.
 std::string GenerationTableMarkdown(const GenerationTable& table);
 
 // JSON: {"table": "generation", "title": ..., "columns": [...], "rows": [{"method": ...,
 // "replications": 20, "samples": N, "r_precision": {"top1": {"mean": m, "ci95": c}, "top2": ...,
 // "top3": ...}, "fid": {...}, "mm_dist": {...}, "diversity": {...}, "multimodality": {...} | null,
-// "physics": {"penetrate_mm": ..., "float_mm": ..., "skate_mm_per_frame": ...} | null}]}.
+// "physics": {"penetrate_mm": ..., "float_mm": ..., "skate_mm_per_frame": ...} | null}]}, and
+// "note": "..." when the note is set (read back as "" when absent).
 // Doubles are written so that they read back exactly.
 nlohmann::json GenerationTableJson(const GenerationTable& table);
 std::string GenerationTableJsonText(const GenerationTable& table);  // dump(2) and a newline

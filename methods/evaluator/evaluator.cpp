@@ -14,6 +14,7 @@
 #include <optional>
 #include <random>
 
+#include "methods/evaluator/training_record.h"
 #include "sim/util/error.h"
 #include "sim/util/random.h"
 
@@ -193,6 +194,7 @@ struct Header {
   int input_dim = 0, word_dim = 0;
   std::uint64_t word_checksum = 0;
   Eigen::VectorXd mean, std;
+  std::optional<std::vector<std::uint64_t>> training_clips;  // training_record.h; absent in old checkpoints
 };
 
 void WriteHeader(torch::serialize::OutputArchive& archive, const Header& h) {
@@ -204,6 +206,13 @@ void WriteHeader(torch::serialize::OutputArchive& archive, const Header& h) {
   archive.write("word_vectors_checksum", torch::tensor({checksum}));
   archive.write("mean", FromEigen(h.mean));
   archive.write("std", FromEigen(h.std));
+  if (h.training_clips) {
+    torch::Tensor hashes = torch::empty({static_cast<std::int64_t>(h.training_clips->size())}, torch::kLong);
+    if (!h.training_clips->empty()) {
+      std::memcpy(hashes.data_ptr<std::int64_t>(), h.training_clips->data(), sizeof(std::uint64_t) * h.training_clips->size());
+    }
+    archive.write("training_clip_hashes", hashes);
+  }
 }
 
 Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& path) {
@@ -225,6 +234,14 @@ Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& pa
   std::memcpy(&h.word_checksum, &sum, sizeof sum);
   h.mean = VectorFromTensor(mean);
   h.std = VectorFromTensor(std);
+  torch::Tensor hashes;
+  if (archive.try_read("training_clip_hashes", hashes)) {
+    const torch::Tensor c = hashes.to(torch::kLong).contiguous();
+    std::vector<std::uint64_t> values(static_cast<size_t>(c.numel()));
+    if (!values.empty()) std::memcpy(values.data(), c.data_ptr<std::int64_t>(), sizeof(std::uint64_t) * values.size());
+    if (!std::is_sorted(values.begin(), values.end())) ThrowInputError(path, 0, "training_clip_hashes: expected sorted hashes");
+    h.training_clips = std::move(values);
+  }
   return h;
 }
 
@@ -255,6 +272,7 @@ struct Evaluator::Impl {
   Eigen::VectorXd mean, std;
   int feature_dim = 0;
   std::string description;
+  std::optional<std::vector<std::uint64_t>> training_clips;
   Net net{nullptr};
   std::optional<torch::jit::Module> script;
 
@@ -281,6 +299,7 @@ const Eigen::VectorXd& Evaluator::std() const { return impl_->std; }
 const WordVectors& Evaluator::word_vectors() const { return *impl_->vectors; }
 std::string Evaluator::Describe() const { return impl_->description; }
 int Evaluator::feature_dim() const { return impl_->feature_dim; }
+const std::optional<std::vector<std::uint64_t>>& Evaluator::training_clips() const { return impl_->training_clips; }
 
 Evaluator Evaluator::Load(const std::string& path, const WordVectors& vectors, const Eigen::VectorXd& mean,
                           const Eigen::VectorXd& std) {
@@ -304,6 +323,7 @@ Evaluator Evaluator::Load(const std::string& path, const WordVectors& vectors, c
     }
     impl->mean = h.mean;
     impl->std = h.std;
+    impl->training_clips = h.training_clips;
     impl->feature_dim = static_cast<int>(h.mean.size());
     impl->net = Net(h.input_dim, h.word_dim, h.config, 0.0);
     torch::serialize::InputArchive model;
@@ -391,36 +411,55 @@ Eigen::MatrixXd Evaluator::EncodeTexts(const std::vector<const std::vector<motio
 
 TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors& vectors, const EvaluatorConfig& config,
                               const TrainOptions& options, const std::string& out) {
-  const auto start_time = std::chrono::steady_clock::now();
-  auto split = dataset.splits.find("train");
-  if (split == dataset.splits.end() || split->second.empty()) ThrowInputError(dataset.root + "/train.txt", 0, "expected a non-empty train split");
-  if (dataset.mean.size() == 0) ThrowInputError(dataset.root + "/Mean.npy", 0, "expected the dataset's Mean.npy and Std.npy");
-  if (options.batch_size < 2) ThrowInputError("--batch", 0, "expected a batch of at least 2");
-  const double fps = dataset.skeleton ? dataset.skeleton->fps : 20.0;
+  return Train(std::vector<const motion::Dataset*>{&dataset}, vectors, config, options, out);
+}
 
-  // Normalised clips and their (caption, crop) pairs.
+TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& datasets, const WordVectors& vectors,
+                              const EvaluatorConfig& config, const TrainOptions& options, const std::string& out) {
+  const auto start_time = std::chrono::steady_clock::now();
+  if (datasets.empty()) throw std::invalid_argument("Evaluator::Train: no dataset");
+  const motion::Dataset& first = *datasets.front();
+  if (first.mean.size() == 0) ThrowInputError(first.root + "/Mean.npy", 0, "expected the dataset's Mean.npy and Std.npy");
+  if (options.batch_size < 2) ThrowInputError("--batch", 0, "expected a batch of at least 2");
+
+  // Normalised clips (all with the first dataset's Mean/Std) and their (caption, crop) pairs.
   std::vector<MatrixRXf> clips;
   std::vector<TrainPair> pairs;
-  for (const std::string& id : split->second) {
-    const motion::MotionClip* clip = dataset.Find(id);
-    if (!clip || clip->features.rows() == 0) ThrowInputError(dataset.root + "/new_joint_vecs/" + id + ".npy", 0, "train clip without features");
-    if (clip->captions.empty()) ThrowInputError(dataset.root + "/texts/" + id + ".txt", 0, "train clip without captions");
-    const int rows = static_cast<int>(clip->features.rows());
-    clips.push_back(MakeMotionInput(clip->features, dataset.mean, dataset.std, id, rows / kFramesPerStep * kFramesPerStep));
-    for (const motion::Caption& caption : clip->captions) {
-      auto [begin, end] = motion::CaptionFrameRange(caption, static_cast<int>(clips.back().rows()), fps);
-      if (end - begin < 2 * kFramesPerStep) continue;  // too short a crop to encode
-      pairs.push_back({static_cast<int>(clips.size()) - 1, begin, end, MakeTextInput(caption.tokens, vectors),
-                       static_cast<int>(clips.size()) - 1, caption.text});
+  std::vector<std::uint64_t> training_clips;
+  for (const motion::Dataset* data : datasets) {
+    const motion::Dataset& dataset = *data;
+    auto split = dataset.splits.find("train");
+    if (split == dataset.splits.end() || split->second.empty()) ThrowInputError(dataset.root + "/train.txt", 0, "expected a non-empty train split");
+    const double fps = dataset.skeleton ? dataset.skeleton->fps : 20.0;
+    for (const std::string& id : split->second) {
+      const motion::MotionClip* clip = dataset.Find(id);
+      if (!clip || clip->features.rows() == 0) ThrowInputError(dataset.root + "/new_joint_vecs/" + id + ".npy", 0, "train clip without features");
+      if (clip->captions.empty()) ThrowInputError(dataset.root + "/texts/" + id + ".txt", 0, "train clip without captions");
+      if (clip->features.cols() != first.mean.size()) {
+        ThrowInputError(dataset.root + "/new_joint_vecs/" + id + ".npy", 0,
+                        "expected " + std::to_string(first.mean.size()) + " feature columns as " + first.root + "'s Mean.npy, got " +
+                            std::to_string(clip->features.cols()));
+      }
+      const int rows = static_cast<int>(clip->features.rows());
+      training_clips.push_back(ClipContentHash(clip->features));
+      clips.push_back(MakeMotionInput(clip->features, first.mean, first.std, id, rows / kFramesPerStep * kFramesPerStep));
+      for (const motion::Caption& caption : clip->captions) {
+        auto [begin, end] = motion::CaptionFrameRange(caption, static_cast<int>(clips.back().rows()), fps);
+        if (end - begin < 2 * kFramesPerStep) continue;  // too short a crop to encode
+        pairs.push_back({static_cast<int>(clips.size()) - 1, begin, end, MakeTextInput(caption.tokens, vectors),
+                         static_cast<int>(clips.size()) - 1, caption.text});
+      }
     }
   }
+  std::sort(training_clips.begin(), training_clips.end());
+  training_clips.erase(std::unique(training_clips.begin(), training_clips.end()), training_clips.end());
   if (static_cast<int>(pairs.size()) < options.batch_size) {
-    ThrowInputError(dataset.root + "/train.txt", 0, "expected at least one batch of " + std::to_string(options.batch_size) + " caption pairs");
+    ThrowInputError(first.root + "/train.txt", 0, "expected at least one batch of " + std::to_string(options.batch_size) + " caption pairs");
   }
 
   torch::set_num_threads(std::max(1, options.threads));
   torch::manual_seed(options.seed);
-  Header header{config, static_cast<int>(clips.front().cols()), vectors.dim(), vectors.checksum(), dataset.mean, dataset.std};
+  Header header{config, static_cast<int>(clips.front().cols()), vectors.dim(), vectors.checksum(), first.mean, first.std, training_clips};
   Net net(header.input_dim, header.word_dim, config, options.dropout);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(options.learning_rate));
   const torch::Tensor run_key = torch::tensor(std::vector<double>{static_cast<double>(options.seed), options.learning_rate,
@@ -443,7 +482,8 @@ TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors&
     const bool same = saved.input_dim == header.input_dim && saved.word_dim == header.word_dim &&
                       saved.word_checksum == header.word_checksum && ConfigText(saved.config) == ConfigText(config) &&
                       saved_key.sizes() == run_key.sizes() && torch::equal(saved_key, run_key) &&
-                      saved.mean.size() == header.mean.size() && saved.mean == header.mean;
+                      saved.mean.size() == header.mean.size() && saved.mean == header.mean &&
+                      (!saved.training_clips || *saved.training_clips == *header.training_clips);
     if (!same) ThrowInputError(state_path, 0, "a training state of a different run (other data, sizes or options); delete it to start afresh");
     torch::serialize::InputArchive model, adam;
     state.read("model", model);

@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -105,8 +106,14 @@ class Evaluator {
 
   // Trains on the dataset's "train" split (features and captions needed) and writes the
   // checkpoint to `out` atomically after every epoch. Deterministic for a given seed and threads = 1.
+  // The checkpoint records the content hash (ClipContentHash) of every training clip.
   static TrainSummary Train(const motion::Dataset& dataset, const WordVectors& vectors, const EvaluatorConfig& config,
                             const TrainOptions& options, const std::string& out);
+  // The same on the train splits of several datasets together (e.g. the synthetic corpus and a
+  // real one). Features are normalised with the first dataset's Mean/Std, which the checkpoint
+  // keeps; every dataset must have the same feature dimension.
+  static TrainSummary Train(const std::vector<const motion::Dataset*>& datasets, const WordVectors& vectors,
+                            const EvaluatorConfig& config, const TrainOptions& options, const std::string& out);
 
   // Embeddings, one row per input (N x 512), in batches of `batch_size`. Features are raw
   // (unnormalised, with contacts); each is cut to a multiple of 4 frames, at most 196.
@@ -127,6 +134,9 @@ class Evaluator {
   const WordVectors& word_vectors() const;
   std::string Describe() const;  // "checkpoint (quick: conv 128 ...)" or "TorchScript FILE"
   int feature_dim() const;       // 263 for HumanML3D
+  // ClipContentHash of every clip it was trained on, sorted; nullopt when unknown (a TorchScript
+  // module, or a checkpoint written before checkpoints recorded it).
+  const std::optional<std::vector<std::uint64_t>>& training_clips() const;
 
   ~Evaluator();
   Evaluator(Evaluator&&) noexcept;

@@ -1,6 +1,6 @@
 // rfb eval gen --dataset DIR --motions DIR [--evaluator CKPT|FILE.pt] [--name NAME] --out DIR
 //     [--replications 20] [--seed S] [--word-vectors FILE] [--split test]
-//     [--mm-texts 100] [--mm-samples 30] [--mm-pairs 10]
+//     [--mm-texts 100] [--mm-samples 30] [--mm-pairs 10] [--allow-overlap]
 //   the generation metrics of a set of generated motions against DIR's test split, with the
 //   physics artifact metrics beside them: the paper's Table 1 columns (R-Precision top-1/2/3,
 //   FID, Diversity | Penetrate, Float, Skate), plus MM-Dist and MultiModality, as a Ground-Truth
@@ -10,7 +10,10 @@
 // split; new_joints/<id>.npy is used for the physics metrics when present (else the joints are
 // recovered from the features); texts/<id>.txt, when present, names the caption the motion was
 // generated from (its first line), else the dataset's first caption of that id is used.
-// --evaluator defaults to the committed data/evaluator/evaluator_quick.ckpt.
+// --evaluator defaults to the committed data/evaluator/evaluator_quick.ckpt. The real motions of
+// the split must be clips the evaluator never trained on (methods/evaluator/training_record.h):
+// an overlap, or an evaluator that does not record its training clips, is refused (exit 2)
+// unless --allow-overlap, and then the table's note says so.
 //
 // MultiModality (REFERENCES.md §7: 100 captions x 30 generations, mean L2 over 10 random pairs
 // per caption) reads repeated generations from
@@ -33,6 +36,7 @@
 #include "bench/tables/generation_table.h"
 #include "methods/evaluator/evaluation.h"
 #include "methods/evaluator/evaluator.h"
+#include "methods/evaluator/training_record.h"
 #include "methods/motion/features.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
@@ -47,6 +51,7 @@ struct EvalGenArgs {
   int threads = 1;
   std::uint64_t seed = 0;
   metrics::MultiModalityOptions multimodality;  // --mm-texts, --mm-samples, --mm-pairs
+  bool allow_overlap = false;
 };
 
 metrics::PhysicsArtifacts PooledArtifacts(const std::vector<const motion::MotionClip*>& clips) {
@@ -120,6 +125,8 @@ void RunEvalGen(const EvalGenArgs& args) {
 
   auto split = dataset.splits.find(args.split);
   if (split == dataset.splits.end()) ThrowInputError(args.dataset + "/" + args.split + ".txt", 0, "no such split");
+  const std::string note = evaluator::GuardTrainingOverlap(model, dataset, args.split, args.allow_overlap);
+  if (!note.empty()) std::fprintf(stderr, "eval gen: %s\n", note.c_str());
   const std::set<std::string> split_ids(split->second.begin(), split->second.end());
   const motion::Dataset generated = motion::LoadHumanML3D(args.motions, load);
   if (generated.clips.empty()) ThrowInputError(args.motions, 0, "expected generated motions in new_joint_vecs/");
@@ -175,6 +182,7 @@ void RunEvalGen(const EvalGenArgs& args) {
   table.title = "Generation metrics: " + std::to_string(clips.size()) + " motions vs the " + args.split + " split of " + args.dataset +
                 " (evaluator " + model.Describe() + "; Ground-Truth FID against the train split)";
   table.rows = {ground_truth, method};
+  table.note = note;
   std::filesystem::create_directories(args.out);
   WriteFileAtomically(args.out + "/table1.json", tables::GenerationTableJsonText(table));
   WriteFileAtomically(args.out + "/table1.md", tables::GenerationTableMarkdown(table));
@@ -182,6 +190,7 @@ void RunEvalGen(const EvalGenArgs& args) {
     std::printf("%s: %s | Penetrate %.3f mm | Float %.3f mm | Skate %.3f mm/frame\n", row.method.c_str(), evaluator::RowText(row.metrics).c_str(),
                 row.physics->penetrate_mm, row.physics->float_mm, row.physics->skate_mm);
   }
+  if (!note.empty()) std::printf("Note: %s\n", note.c_str());
   std::printf("written %s/table1.json and %s/table1.md\n", args.out.c_str(), args.out.c_str());
 }
 
@@ -205,6 +214,8 @@ void AddEvalCommands(CLI::App& app) {
       ->capture_default_str();
   gen->add_option("--mm-pairs", args->multimodality.pairs_per_text, "MultiModality: random pairs per caption")->capture_default_str();
   gen->add_option("--threads", args->threads, "torch threads (embeddings are identical for a fixed count)")->capture_default_str();
+  gen->add_flag("--allow-overlap", args->allow_overlap,
+                "score even when the split's real motions share clips with the evaluator's training clips (the table says so)");
   gen->callback([args] { RunEvalGen(*args); });
 }
 

@@ -1,16 +1,20 @@
-// rfb evaluator train --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
+// rfb evaluator train --dataset DIR [--dataset DIR2 ...] --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
 //     [--lr-drop-epochs E1,E2.. [--lr-drop F]]
 //     [--threads T] [--word-vectors FILE] [--conv-hidden N --movement-dim N --motion-hidden N
 //     --text-hidden N | --paper-sizes] [--no-resume]
-//   trains the text-motion evaluator on DIR's train split (methods/evaluator/evaluator.h);
+//   trains the text-motion evaluator on DIR's train split (methods/evaluator/evaluator.h); with
+//   several --dataset, on their train splits together, normalised with the first one's Mean/Std;
 //   progress on stderr; Ctrl-C (SIGINT/SIGTERM) saves CKPT.state and the same command resumes.
+//   CKPT records a content hash of every training clip (methods/evaluator/training_record.h).
 // rfb evaluator score --evaluator CKPT|FILE.pt --dataset DIR [--split test] [--out DIR]
-//     [--replications 20] [--seed S] [--word-vectors FILE] [--json]
+//     [--replications 20] [--seed S] [--word-vectors FILE] [--json] [--allow-overlap]
 //   embeddings of the split (written to --out as .npy, pairs.txt) and the Ground-Truth row
 //   (stdout; --out also gets ground_truth.json/.md in bench/tables' generation-table format).
-// rfb evaluator check --evaluator CKPT --dataset DIR [--split test]
+// rfb evaluator check --evaluator CKPT --dataset DIR [--split test] [--allow-overlap]
 //   the evaluator's sanity figures: Ground-Truth row, shuffled captions (chance), FID under
 //   growing feature noise, held-out paraphrases; exit 1 when one misses its bound.
+// score and check refuse (exit 2) a split that shares clips with the evaluator's training clips,
+// or an evaluator that does not record them, unless --allow-overlap (then the output says so).
 #include <filesystem>
 #include <cstdio>
 #include <string>
@@ -20,6 +24,7 @@
 #include "bench/tables/generation_table.h"
 #include "methods/evaluator/evaluation.h"
 #include "methods/evaluator/evaluator.h"
+#include "methods/evaluator/training_record.h"
 #include "methods/motion/npy.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
@@ -29,7 +34,8 @@ namespace {
 
 
 struct TrainArgs {
-  std::string dataset, out, word_vectors;
+  std::vector<std::string> datasets;
+  std::string out, word_vectors;
   evaluator::EvaluatorConfig config;
   evaluator::TrainOptions options;
   bool paper_sizes = false, no_resume = false;
@@ -47,13 +53,18 @@ void RunTrain(TrainArgs& args) {
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
   motion::LoadOptions load;
   load.joints = false;
-  std::fprintf(stderr, "evaluator: loading %s\n", args.dataset.c_str());
-  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  std::vector<motion::Dataset> datasets;
+  for (const std::string& dir : args.datasets) {
+    std::fprintf(stderr, "evaluator: loading %s\n", dir.c_str());
+    datasets.push_back(motion::LoadHumanML3D(dir, load));
+  }
+  std::vector<const motion::Dataset*> inputs;
+  for (const motion::Dataset& d : datasets) inputs.push_back(&d);
   args.options.resume = !args.no_resume;
   args.options.progress = TrainingProgress("evaluator train");
   StopOnSignal signals;
   args.options.stop = signals.stop();
-  const evaluator::TrainSummary summary = evaluator::Evaluator::Train(dataset, vectors, args.config, args.options, args.out);
+  const evaluator::TrainSummary summary = evaluator::Evaluator::Train(inputs, vectors, args.config, args.options, args.out);
   if (summary.resumed_epoch >= 0) {
     std::printf("resumed at epoch %d batch %d\n", summary.resumed_epoch + 1, summary.resumed_batch);
   }
@@ -73,6 +84,7 @@ struct ScoreArgs {
   int threads = 1;
   std::uint64_t seed = 0;
   bool json = false;
+  bool allow_overlap = false;
 };
 
 void WriteEmbeddings(const std::string& path, const Eigen::MatrixXd& m) {
@@ -87,12 +99,15 @@ void RunScore(const ScoreArgs& args) {
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   const evaluator::Evaluator model = evaluator::Evaluator::Load(args.evaluator, vectors, dataset.mean, dataset.std);
   std::fprintf(stderr, "evaluator: %s\n", model.Describe().c_str());
+  const std::string note = evaluator::GuardTrainingOverlap(model, dataset, args.split, args.allow_overlap);
+  if (!note.empty()) std::fprintf(stderr, "evaluator: %s\n", note.c_str());
   const evaluator::EncodedSplit test = evaluator::EncodeSplit(model, dataset, args.split);
   const evaluator::EncodedSplit train = evaluator::EncodeSplit(model, dataset, "train");
   const tables::GenerationMetrics row = evaluator::GroundTruthMetrics(test, train.motion, args.seed, args.replications);
   tables::GenerationTable table;
   table.title = "Ground-Truth of " + args.dataset + " (" + args.split + " split vs train; evaluator " + model.Describe() + ")";
   table.rows.push_back({"Ground-Truth", row, std::nullopt});
+  table.note = note;
   if (!args.out.empty()) {
     std::filesystem::create_directories(args.out);
     WriteEmbeddings(args.out + "/text_embeddings.npy", test.text);
@@ -112,6 +127,7 @@ void RunScore(const ScoreArgs& args) {
   }
   std::printf("Ground-Truth (%s split, %zu clips; FID against the train split's %lld motions):\n%s\n", args.split.c_str(),
               test.clip_ids.size(), static_cast<long long>(train.motion.rows()), evaluator::RowText(row).c_str());
+  if (!note.empty()) std::printf("Note: %s\n", note.c_str());
 }
 
 struct CheckArgs {
@@ -119,6 +135,7 @@ struct CheckArgs {
   int replications = metrics::kDefaultReplications;
   int threads = 1;
   std::uint64_t seed = 0;
+  bool allow_overlap = false;
 };
 
 void RunCheck(const CheckArgs& args) {
@@ -129,6 +146,8 @@ void RunCheck(const CheckArgs& args) {
   const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
   const evaluator::Evaluator model = evaluator::Evaluator::Load(args.evaluator, vectors, dataset.mean, dataset.std);
   std::fprintf(stderr, "evaluator: %s\n", model.Describe().c_str());
+  const std::string note = evaluator::GuardTrainingOverlap(model, dataset, args.split, args.allow_overlap);
+  if (!note.empty()) std::printf("Note: %s\n", note.c_str());
   const evaluator::EvaluatorChecks checks = evaluator::RunEvaluatorChecks(model, dataset, args.split, args.seed, args.replications);
   std::printf("%s", checks.report.c_str());
   if (!checks.passed) SetExitCode(1);
@@ -140,7 +159,9 @@ void AddEvaluatorCommands(CLI::App& app) {
 
   auto train_args = std::make_shared<TrainArgs>();
   auto* train = group->add_subcommand("train", "train the evaluator on a dataset's train split");
-  train->add_option("--dataset", train_args->dataset, "HumanML3D-layout dataset directory")->required();
+  train->add_option("--dataset", train_args->datasets,
+                    "HumanML3D-layout dataset directory (repeat to train on several train splits together)")
+      ->required();
   train->add_option("--out", train_args->out, "checkpoint to write (its running state: <out>.state)")->required();
   train->add_option("--epochs", train_args->options.epochs, "epochs")->capture_default_str();
   train->add_option("--seed", train_args->options.seed, "seed (same seed and threads 1 -> identical weights)")->capture_default_str();
@@ -174,6 +195,8 @@ void AddEvaluatorCommands(CLI::App& app) {
   score->add_option("--word-vectors", score_args->word_vectors, "word vectors (default: the project's)");
   score->add_option("--threads", score_args->threads, "torch threads (embeddings are identical for a fixed count)")->capture_default_str();
   score->add_flag("--json", score_args->json, "print the row as JSON");
+  score->add_flag("--allow-overlap", score_args->allow_overlap,
+                  "score even when the split shares clips with the evaluator's training clips (the table says so)");
   score->callback([score_args] { RunScore(*score_args); });
 
   auto check_args = std::make_shared<CheckArgs>();
@@ -185,6 +208,8 @@ void AddEvaluatorCommands(CLI::App& app) {
   check->add_option("--seed", check_args->seed, "seed of the replications")->capture_default_str();
   check->add_option("--word-vectors", check_args->word_vectors, "word vectors (default: the project's)");
   check->add_option("--threads", check_args->threads, "torch threads")->capture_default_str();
+  check->add_flag("--allow-overlap", check_args->allow_overlap,
+                  "check even when the split shares clips with the evaluator's training clips");
   check->callback([check_args] { RunCheck(*check_args); });
 }
 
