@@ -1,10 +1,10 @@
 // rfb motion import-bvh DIR --out DIR [--rig auto|bandai|cmu|lafan1|mixamo] [--unit auto|m|cm|mm|inch|cmu]
-//     [--up auto|y|z|-y|-z|x|-x] [--fps 20] [--seed S] [--overwrite]
+//     [--up auto|y|z|-y|-z|x|-x] [--fps 20] [--seed S] [--styled-captions N] [--overwrite]
 //   every .bvh under DIR -> a HumanML3D-layout dataset (methods/motion/bvh_import.h)
 // rfb motion check DIR [--skeleton auto|humanml3d|kit] [--max-errors N]
 //   validates a HumanML3D-layout dataset file by file (see RunMotionCheck); exit 0 clean,
 //   1 problems found, 2 DIR is not a readable dataset directory
-// rfb corpus make [--clips N] [--seed S] [--threads T] --out DIR [--overwrite]
+// rfb corpus make [--clips N] [--seed S] [--realism R] [--threads T] --out DIR [--overwrite]
 //   the embedded default synthetic text-motion corpus (methods/motion/corpus.h)
 // Progress goes to stderr (stage, i/N, rate, ETA), the summary to stdout.
 #include <algorithm>
@@ -96,6 +96,7 @@ struct ImportArgs {
   std::string input, output, rig = "auto", unit = "auto", up = "auto";
   double fps = 20.0;
   std::uint64_t seed = 0;
+  int styled_captions = 3;
   bool overwrite = false;
 };
 
@@ -106,6 +107,8 @@ void RunImportBvh(const ImportArgs& args) {
   options.import.up_axis = args.up;
   options.import.fps = args.fps;
   options.seed = args.seed;
+  if (args.styled_captions < 0 || args.styled_captions > 3) ThrowInputError("--styled-captions", 0, "expected 0 to 3");
+  options.styled_captions = args.styled_captions;
   options.overwrite = args.overwrite;
   const auto start = std::chrono::steady_clock::now();
   const motion::BvhDatasetSummary summary = motion::ImportBvhDirectory(
@@ -121,6 +124,7 @@ struct CorpusArgs {
   std::string output;
   int clips = 4000;
   std::uint64_t seed = 0;
+  double realism = 1.0;
   int threads = 1;
   bool overwrite = false;
 };
@@ -131,6 +135,8 @@ void RunCorpusMake(const CorpusArgs& args) {
   options.clips = args.clips;
   options.seed = args.seed;
   options.threads = args.threads;
+  if (!(args.realism >= 0.0 && args.realism <= 2.0)) ThrowInputError("--realism", 0, "expected a value from 0 to 2");
+  options.realism = args.realism;
   ProgressPrinter progress("corpus", "clips");
   const motion::CorpusSummary summary =
       motion::WriteCorpus(args.output, options, args.overwrite,
@@ -483,6 +489,9 @@ void AddMotionCommands(CLI::App& app) {
   import_bvh->add_option("--up", import_args->up, "file up axis: auto|y|z|-y|-z|x|-x")->capture_default_str();
   import_bvh->add_option("--fps", import_args->fps, "output frame rate")->capture_default_str();
   import_bvh->add_option("--seed", import_args->seed, "seed for splits and caption choices")->capture_default_str();
+  import_bvh->add_option("--styled-captions", import_args->styled_captions,
+                         "how many of a clip's 3 captions name its style (when the label has one other than normal)")
+      ->capture_default_str();
   import_bvh->add_flag("--overwrite", import_args->overwrite, "replace an existing output directory");
   import_bvh->callback([import_args] { RunImportBvh(*import_args); });
 
@@ -504,6 +513,9 @@ void AddMotionCommands(CLI::App& app) {
   auto* make = corpus->add_subcommand("make", "generate the corpus in HumanML3D layout");
   make->add_option("--clips", corpus_args->clips, "number of clips")->capture_default_str();
   make->add_option("--seed", corpus_args->seed, "seed (same seed -> identical files)")->capture_default_str();
+  make->add_option("--realism", corpus_args->realism,
+                   "how far bodies and motions vary from the clean defaults (0 = HumanML3D proportions, still poses)")
+      ->capture_default_str();
   make->add_option("--threads", corpus_args->threads, "generation threads (output does not depend on it)")
       ->capture_default_str();
   make->add_option("--out", corpus_args->output, "output dataset directory (must not exist)")->required();

@@ -466,6 +466,10 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
                                                                   static_cast<double>(options.batch_size), options.margin,
                                                                   options.word_dropout, options.word_noise, options.dropout,
                                                                   static_cast<double>(pairs.size())});
+  torch::Tensor run_key_full = run_key;
+  if (options.feature_offset > 0.0 || options.feature_noise > 0.0) {  // older runs keep their key
+    run_key_full = torch::cat({run_key, torch::tensor(std::vector<double>{options.feature_offset, options.feature_noise})});
+  }
   const int batches = static_cast<int>(pairs.size()) / options.batch_size;
   TrainSummary summary;
   summary.pairs = static_cast<int>(pairs.size());
@@ -481,7 +485,7 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
     state.read("position", position);
     const bool same = saved.input_dim == header.input_dim && saved.word_dim == header.word_dim &&
                       saved.word_checksum == header.word_checksum && ConfigText(saved.config) == ConfigText(config) &&
-                      saved_key.sizes() == run_key.sizes() && torch::equal(saved_key, run_key) &&
+                      saved_key.sizes() == run_key_full.sizes() && torch::equal(saved_key, run_key_full) &&
                       saved.mean.size() == header.mean.size() && saved.mean == header.mean &&
                       (!saved.training_clips || *saved.training_clips == *header.training_clips);
     if (!same) ThrowInputError(state_path, 0, "a training state of a different run (other data, sizes or options); delete it to start afresh");
@@ -519,7 +523,7 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
       torch::serialize::OutputArchive adam;
       optimizer.save(adam);
       archive.write("optimizer", adam);
-      archive.write("run", run_key);
+      archive.write("run", run_key_full);
       archive.write("position", torch::tensor(std::vector<double>{static_cast<double>(epoch), static_cast<double>(batch), loss_sum}));
       std::vector<double> history;
       for (int e = 0; e < epoch + (batch > 0 ? 1 : 0); ++e) history.push_back(ScheduledRate(options, e));
@@ -571,7 +575,13 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
       }
       std::vector<const MatrixRXf*> crop_ptrs;
       for (const MatrixRXf& c : crops) crop_ptrs.push_back(&c);
-      const MotionBatch motion_batch = MakeMotionBatch(crop_ptrs);
+      MotionBatch motion_batch = MakeMotionBatch(crop_ptrs);
+      if (options.feature_offset > 0.0 || options.feature_noise > 0.0) {
+        const auto& m = motion_batch.motion;  // (B, T, D); padding past each crop stays zero
+        const auto valid = (torch::arange(m.size(1), torch::kLong).unsqueeze(0) < motion_batch.frames.unsqueeze(1)).to(m.dtype()).unsqueeze(2);
+        const auto offset = torch::randn({m.size(0), 1, m.size(2)}) * options.feature_offset;
+        motion_batch.motion = m + (offset + torch::randn_like(m) * options.feature_noise) * valid;
+      }
       TextBatch text_batch = MakeTextBatch(texts);
       // Word dropout and noise (torch's generator, reseeded for the batch above).
       {

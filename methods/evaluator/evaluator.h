@@ -74,6 +74,12 @@ struct TrainOptions {
   double word_dropout = 0.1;
   double word_noise = 0.3;
   double dropout = 0.1;  // after the first convolution
+  // Domain randomisation of the motions (in units of the normalised features): each training crop
+  // gets a constant random offset of this std per feature column (a posture or rig bias: real
+  // captures differ from the synthetic corpus mostly by such per-clip biases of bone directions)
+  // and per-frame Gaussian noise of `feature_noise`. 0 = off.
+  double feature_offset = 0.0;
+  double feature_noise = 0.0;
   int threads = 1;       // torch intra-op threads; 1 = bit-identical results
   // Checkpoint of the running state ("<out>.state"): written at every epoch end and when `stop`
   // becomes true (at the next batch boundary); a run finds it and resumes from it (a larger

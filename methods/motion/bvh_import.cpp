@@ -11,6 +11,7 @@
 
 #include "methods/motion/bvh_rigs.h"
 #include "methods/motion/corpus.h"
+#include "methods/motion/corpus_captions.h"
 #include "methods/motion/corpus_grammar.h"
 #include "methods/motion/corpus_motion.h"
 #include "sim/util/atomic_file.h"
@@ -146,6 +147,9 @@ const std::map<std::string, std::vector<std::string>>& StylePhrases() {
       {"musical", {"rhythmically", "in a musical way", "like a musical performer"}},
       {"giant", {"like a giant", "in the manner of a giant", "with heavy giant steps"}},
       {"chimpira", {"like a thug", "in a tough manner", "like a street thug"}},
+      {"youthful", {"in a youthful way", "like a young person", "in a lively, youthful manner"}},
+      {"elderly", {"like an elderly person", "like an old person", "in the manner of an old person"}},
+      {"exhausted", {"as if exhausted", "in an exhausted way", "wearily"}},
   };
   return table;
 }
@@ -308,8 +312,109 @@ BvhLabels ReadBvhLabels(const std::string& bvh_path) {
   return labels;
 }
 
-std::vector<Caption> CaptionsForLabels(const BvhLabels& labels, std::uint64_t seed) {
+namespace {
+
+// Horizontal pelvis path length (m) and the heading change (rad, positive = to the left) of a clip.
+struct PathSummary {
+  double distance = 0.0;
+  double seconds = 0.0;
+  double turn = 0.0;
+};
+PathSummary SummarisePath(const JointPositions& joints) {
+  PathSummary out;
+  const Eigen::Index frames = joints.rows();
+  if (frames < 2) return out;
+  for (Eigen::Index f = 1; f < frames; ++f) {
+    out.distance += std::hypot(joints(f, 3 * kPelvis) - joints(f - 1, 3 * kPelvis), joints(f, 3 * kPelvis + 2) - joints(f - 1, 3 * kPelvis + 2));
+  }
+  out.seconds = static_cast<double>(frames - 1) / kHumanML3DFps;
+  // Heading from the hip line (left hip - right hip = the body's left): psi = atan2(-left_z, left_x).
+  auto heading = [&](Eigen::Index f) {
+    return std::atan2(-(joints(f, 3 * kLeftHip + 2) - joints(f, 3 * kRightHip + 2)), joints(f, 3 * kLeftHip) - joints(f, 3 * kRightHip));
+  };
+  double previous = heading(0);
+  for (Eigen::Index f = 1; f < frames; ++f) {  // unwrapped sum of the frame-to-frame changes
+    const double now = heading(f);
+    out.turn += std::remainder(now - previous, 2 * M_PI);
+    previous = now;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<corpus::ActionSpec> ActionsForLabel(const std::string& content, const JointPositions& joints) {
+  using corpus::ActionSpec;
+  using corpus::Direction;
+  using corpus::Family;
+  const PathSummary path = SummarisePath(joints);
+  const bool measured = joints.rows() >= 2 && path.seconds > 0.0;
+  auto locomotion = [&](Family family, double default_speed) {
+    ActionSpec a;
+    a.family = family;
+    a.direction = Direction::kForward;
+    a.speed = measured ? path.distance / path.seconds : default_speed;
+    if (family == Family::kRun && a.speed < 2.5) a.family = Family::kJog;
+    a.count = measured ? std::clamp(static_cast<int>(std::lround(path.distance / 0.7)), 2, 12) : 4;
+    return a;
+  };
+  auto arms = [](Family family, corpus::Side side, bool both) {
+    ActionSpec a;
+    a.family = family;
+    a.side = side;
+    a.both = both;
+    a.count = 1;
+    a.variant = 2;  // raised arms: overhead
+    return a;
+  };
+  if (content == "walk") return {locomotion(Family::kWalk, 1.2)};
+  if (content == "run") return {locomotion(Family::kRun, 3.0)};
+  if (content == "walk-turn-left" || content == "walk-turn-right") {
+    ActionSpec turn;
+    turn.family = Family::kTurn;
+    const bool left = measured ? path.turn > 0.0 : content == "walk-turn-left";
+    turn.direction = left ? Direction::kLeft : Direction::kRight;
+    turn.angle_deg = measured ? std::abs(path.turn) * 180.0 / M_PI : 90.0;
+    return {locomotion(Family::kWalk, 1.2), turn};
+  }
+  if (content == "wave-left-hand") return {arms(Family::kWave, corpus::kLeft, false)};
+  if (content == "wave-right-hand") return {arms(Family::kWave, corpus::kRight, false)};
+  if (content == "wave-both-hands") return {arms(Family::kWaveBoth, corpus::kLeft, true)};
+  if (content == "raise-up-left-hand") return {arms(Family::kRaiseArms, corpus::kLeft, false)};
+  if (content == "raise-up-right-hand") return {arms(Family::kRaiseArms, corpus::kRight, false)};
+  if (content == "raise-up-both-hands") return {arms(Family::kRaiseArms, corpus::kLeft, true)};
+  return {};
+}
+
+namespace {
+
+// The style words of `style` spliced in before a caption's final punctuation.
+void AddStyle(TaggedCaption& caption, const std::string& style_phrase) {
+  const TaggedCaption words = ExpandWithSubject(style_phrase, "their");
+  auto end = caption.end();
+  while (end != caption.begin() && std::prev(end)->pos == "PUNCT") --end;
+  caption.insert(end, words.begin(), words.end());
+}
+
+}  // namespace
+
+std::vector<Caption> CaptionsForLabels(const BvhLabels& labels, std::uint64_t seed, const JointPositions& joints,
+                                       int styled_captions) {
   corpus::Rng rng(seed);
+  std::vector<std::string> styles;
+  if (auto style = StylePhrases().find(labels.style); style != StylePhrases().end()) styles = style->second;
+  const std::vector<corpus::ActionSpec> actions = ActionsForLabel(labels.content, joints);
+  if (!actions.empty()) {
+    std::vector<TaggedCaption> tagged = corpus::MakeCaptions(actions, rng, 3);
+    if (!styles.empty()) {
+      for (size_t i = tagged.size() - std::min(tagged.size(), static_cast<size_t>(std::max(0, styled_captions))); i < tagged.size(); ++i) {
+        AddStyle(tagged[i], rng.Pick(styles));
+      }
+    }
+    std::vector<Caption> captions;
+    for (const TaggedCaption& caption : tagged) captions.push_back(ToDatasetCaption(caption));
+    return captions;
+  }
   std::vector<std::string> phrases;
   auto found = ContentPhrases().find(labels.content);
   if (found != ContentPhrases().end()) {
@@ -320,8 +425,6 @@ std::vector<Caption> CaptionsForLabels(const BvhLabels& labels, std::uint64_t se
   } else {
     phrases = {"^move", "^move around", "^perform a movement"};
   }
-  std::vector<std::string> styles;
-  if (auto style = StylePhrases().find(labels.style); style != StylePhrases().end()) styles = style->second;
   static const std::vector<std::pair<std::string, std::string>> subjects = {
       {"a person", "his"}, {"the person", "their"}, {"a man", "his"}, {"someone", "their"},
       {"a human", "their"}, {"the man", "his"},     {"a figure", "its"}, {"an individual", "their"}};
@@ -362,7 +465,7 @@ BvhDatasetSummary ImportBvhDirectory(const std::string& input_dir, const std::st
     ClipToWrite clip;
     clip.id = id;
     clip.joints = std::move(imported.joints);
-    clip.captions = CaptionsForLabels(labels, corpus::ClipSeed(options.seed, i));
+    clip.captions = CaptionsForLabels(labels, corpus::ClipSeed(options.seed, i), clip.joints, options.styled_captions);
     clip.category = labels.content.empty() ? "unlabeled" : labels.content;
     summary.frames += clip.joints.rows();
     summary.ids.push_back(id);

@@ -120,7 +120,7 @@ std::vector<Family> FlaggedFamilies() {
 }
 
 corpus::ClipResult Build(const corpus::BodyShape& body, double stance_width, std::uint64_t seed,
-                         const std::vector<ActionSpec>& actions, int lead_in, int lead_out, int gap) {
+                         const std::vector<ActionSpec>& actions, int lead_in, int lead_out, int gap, double liveliness) {
   corpus::ClipBuilder builder(body, stance_width, seed);
   builder.Idle(lead_in);
   for (size_t i = 0; i < actions.size(); ++i) {
@@ -129,7 +129,7 @@ corpus::ClipResult Build(const corpus::BodyShape& body, double stance_width, std
   }
   builder.Idle(lead_out);
   if (builder.num_frames() < kMinFrames) builder.Idle(kMinFrames - builder.num_frames());
-  return builder.Finish();
+  return builder.Finish(liveliness);
 }
 
 }  // namespace
@@ -151,8 +151,19 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   std::snprintf(id, sizeof(id), "%06d", index);
   clip.id = id;
   clip.body_scale = rng.Uniform(0.9, 1.1);
-  const corpus::BodyShape body = corpus::BodyShape::FromScale(clip.body_scale);
   const double stance_width = rng.Uniform(0.17, 0.25) * clip.body_scale;
+  corpus::BodyProportions proportions;
+  double liveliness = 0.0;
+  if (options.realism > 0.0) {
+    const double r = options.realism;
+    proportions.hip_drop -= r * rng.Uniform(0.0, 0.63);
+    proportions.foot_pitch += r * rng.Uniform(0.0, 0.61);
+    proportions.arm_hang_abduction = 0.10 + r * rng.Uniform(-0.02, 0.25);
+    liveliness = r * rng.Uniform(0.5, 1.5);
+    proportions.rig_posture = std::min(1.0, r * rng.Uniform(0.0, 1.0));
+  }
+  const corpus::BodyShape body = corpus::BodyShape::FromProportions(clip.body_scale, proportions);
+  clip.body = body;
 
   static const std::vector<Family> grounded = GroundedFamilies();
   static const std::vector<Family> flagged = FlaggedFamilies();
@@ -173,7 +184,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   const int gap = rng.Int(0, 4);
   if (clip.actions.front().family == Family::kSwim) lead_in = lead_out = 0;  // starts in the stroke
   const std::uint64_t motion_seed = rng.Next();
-  corpus::ClipResult result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap);
+  corpus::ClipResult result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
   // Too long for 10 s: fewer steps and repetitions (then fewer actions) until it fits.
   for (int attempt = 0; result.joints.rows() > kMaxFrames && attempt < 12; ++attempt) {
     bool shrunk = false;
@@ -193,7 +204,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
       }
     }
     if (!shrunk && clip.actions.size() > 1) clip.actions.pop_back();
-    result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap);
+    result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
   }
   if (result.joints.rows() > kMaxFrames) {
     // Still too long (a slow single action): keep the first 10 s. Every action starts from
@@ -282,6 +293,7 @@ CorpusSummary WriteCorpus(const std::string& dir, const CorpusOptions& options, 
   meta["generator"] = "rfb corpus make";
   meta["seed"] = options.seed;
   meta["clips"] = options.clips;
+  meta["realism"] = options.realism;
   meta["fps"] = kHumanML3DFps;
   meta["flag_values"] = {"grounded", "non_grounded", "object_interaction"};
   nlohmann::ordered_json per_clip = nlohmann::ordered_json::array();

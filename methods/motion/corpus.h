@@ -32,6 +32,11 @@ struct CorpusOptions {
   std::uint64_t seed = 0;
   int threads = 1;                 // clip generation only; the output does not depend on it
   double flagged_fraction = 0.10;  // non-grounded or object-interaction clips
+  // How far bodies and motions stray from the clean defaults, as captured people do (0 = every
+  // clip on HumanML3D's proportions, perfectly still between movements). Per clip, times this:
+  // hips U(15, 51) degrees below the horizontal (51 = HumanML3D's), foot pitch U(22, 57) degrees, hanging arms U(5, 20) degrees out, and
+  // rig posture (corpus_body.h) U(0, 1), ClipBuilder::Finish's upper-body sway at U(0.5, 1.5).
+  double realism = 1.0;
   double composite_fraction = 0.35;
   // Splits (fractions of all clips; the rest is test).
   double train_fraction = 0.80;
@@ -46,6 +51,7 @@ struct CorpusClip {
   std::string category;                     // family name or "composite"
   std::string flag;                         // "grounded", "non_grounded", "object_interaction"
   double body_scale = 1.0;                  // 1 = about 1.70 m tall
+  corpus::BodyShape body;                   // the clip's body: body_scale and its proportions
   std::vector<corpus::Flight> flights;      // ballistic phases (frames)
   corpus::PoseDiagnostics diagnostics;
   int stance_height_clamps = 0;

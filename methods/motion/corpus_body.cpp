@@ -38,6 +38,28 @@ BodyShape BodyShape::FromScale(double s) {
   return b;
 }
 
+BodyShape BodyShape::FromProportions(double s, const BodyProportions& p) {
+  BodyShape b = FromScale(s);
+  const double hip = b.hip_offset.norm();
+  b.hip_offset = hip * Vector3d(std::cos(p.hip_drop), -std::sin(p.hip_drop), 0.0);
+  const double foot = b.foot_vector.norm();
+  b.foot_vector = foot * Vector3d(0.0, -std::sin(p.foot_pitch), std::cos(p.foot_pitch));
+  b.ankle_height = -b.foot_vector.y();
+  b.arm_hang_abduction = p.arm_hang_abduction;
+  // Directions of the upright posture (unit vectors, blended with the defaults by rig_posture).
+  auto blend = [&](Vector3d& bone, const Vector3d& upright) {
+    const double length = bone.norm();
+    bone = (length * ((1.0 - p.rig_posture) * bone.normalized() + p.rig_posture * upright.normalized()).normalized()).eval();
+  };
+  blend(b.spine1, Vector3d(0.0, 1.0, -0.05));
+  blend(b.spine2, Vector3d(0.0, 1.0, -0.05));
+  blend(b.spine3, Vector3d(0.0, 1.0, -0.04));
+  blend(b.neck, Vector3d(0.0, 1.0, -0.02));
+  blend(b.head, Vector3d(0.0, 1.0, 0.09));
+  blend(b.shoulder, Vector3d(0.94, -0.14, -0.31));
+  return b;
+}
+
 double BodyShape::PelvisHeightForExtension(double extension) const {
   return ankle_height + extension * LegLength() - hip_offset.y();
 }
@@ -207,7 +229,7 @@ ArmPose ArmFromAngles(const BodyShape& body, Side side, double abduction, double
   return arm;
 }
 
-ArmPose HangingArm(const BodyShape& body, Side side) { return ArmFromAngles(body, side, 0.10, 0.04, 0.97); }
+ArmPose HangingArm(const BodyShape& body, Side side) { return ArmFromAngles(body, side, body.arm_hang_abduction, 0.04, 0.97); }
 
 ArmPose BlendArm(const ArmPose& a, const ArmPose& b, double weight) {
   ArmPose out;

@@ -18,6 +18,20 @@ using Eigen::Vector3d;
 
 enum Side : int { kLeft = 0, kRight = 1 };
 
+// How one body (or one capture rig's joint placement) differs from HumanML3D's proportions in
+// the directions that the features keep (they normalise bone lengths, not bone directions).
+// Real captures differ exactly there: e.g. Bandai's rig puts the hip joints further apart (hip
+// width 0.21 m in the features vs 0.14) and the ball of the foot lower under the ankle.
+struct BodyProportions {
+  double hip_drop = 0.888;         // rad, pelvis -> hip offset below the horizontal (its length kept)
+  double foot_pitch = 0.387;       // rad, ankle -> ball of the foot below the horizontal (flat foot)
+  double arm_hang_abduction = 0.10;  // rad, arms hanging at rest away from the sides
+  // 0: the S-curved spine and forward head of HumanML3D's (SMPL's) skeleton, shoulders level with
+  // the collars; 1: a capture rig's straight, upright spine chain, the head nearly upright and the
+  // shoulder joints set back from the collars. Bone directions are blended, lengths kept.
+  double rig_posture = 0.0;
+};
+
 // Bone lengths and rest offsets, from HumanML3D's skeleton proportions (about 1.70 m tall at
 // scale 1) times `scale`. Left-side offsets; the right side mirrors x.
 struct BodyShape {
@@ -32,8 +46,12 @@ struct BodyShape {
   Vector3d shoulder;          // left collar -> left shoulder
   double upper_arm = 0.0;     // shoulder -> elbow
   double forearm = 0.0;       // elbow -> wrist
+  double arm_hang_abduction = 0.10;  // rad, the hanging arms' rest pose (HangingArm)
 
   static BodyShape FromScale(double scale);
+  // FromScale with the proportions' directions (the foot keeps its length, the ball of the foot
+  // on the floor when the foot is flat).
+  static BodyShape FromProportions(double scale, const BodyProportions& proportions);
   double LegLength() const { return thigh + shin; }
   double ArmLength() const { return upper_arm + forearm; }
   // Height of the ball-of-foot joint above the floor with the foot flat.

@@ -1,6 +1,8 @@
 #include "methods/motion/corpus_motion.h"
 
 #include <algorithm>
+#include <array>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -1620,7 +1622,38 @@ void ClipBuilder::Perform(const ActionSpec& spec) {
 
 // --- Finishing: pelvis heights, swing feet, joints --------------------------------------------
 
-ClipResult ClipBuilder::Finish() {
+void ClipBuilder::AddUpperBodySway(double liveliness) {
+  // Each channel a sum of two sinusoids of random frequency and phase.
+  auto channel = [&](double amplitude) {
+    struct Wave {
+      double amplitude, omega, phase;
+    };
+    std::array<Wave, 2> waves;
+    for (Wave& w : waves) w = {amplitude * rng_.Uniform(0.3, 1.0), 2.0 * M_PI * rng_.Uniform(0.2, 1.5), rng_.Uniform(0.0, 2.0 * M_PI)};
+    return [waves](double t) { return waves[0].amplitude * std::sin(waves[0].omega * t + waves[0].phase) +
+                                      waves[1].amplitude * std::sin(waves[1].omega * t + waves[1].phase); };
+  };
+  const double a = liveliness;
+  const auto spine_pitch = channel(0.04 * a), spine_twist = channel(0.05 * a), spine_roll = channel(0.03 * a);
+  const auto head_pitch = channel(0.06 * a), head_yaw = channel(0.10 * a), head_roll = channel(0.04 * a);
+  std::array<std::array<std::function<double(double)>, 3>, 2> hand;
+  for (auto& side : hand)
+    for (auto& axis : side) axis = channel(0.025 * a * body_.scale);
+  for (int f = 0; f < num_frames(); ++f) {
+    PoseFrame& pose = frames_[f];
+    const double t = f * kDt;
+    pose.spine_bend += Vector3d(spine_pitch(t), spine_twist(t), spine_roll(t));
+    pose.head_turn += Vector3d(head_pitch(t), head_yaw(t), head_roll(t));
+    for (Side side : {kLeft, kRight}) {
+      Vector3d& target = pose.arm[side].hand;
+      target += Vector3d(hand[side][0](t), hand[side][1](t), hand[side][2](t));
+      const double reach = 0.999 * body_.ArmLength();
+      if (target.norm() > reach) target *= reach / target.norm();
+    }
+  }
+}
+
+ClipResult ClipBuilder::Finish(double liveliness) {
   ClipResult result;
   const int n = num_frames();
   std::vector<double> limit(static_cast<size_t>(n)), base(static_cast<size_t>(n)), height(static_cast<size_t>(n));
@@ -1769,6 +1802,7 @@ ClipResult ClipBuilder::Finish() {
     }
   }
 
+  if (liveliness > 0.0) AddUpperBodySway(liveliness);
   result.joints.resize(n, 3 * kNumJoints);
   for (int f = 0; f < n; ++f) result.joints.row(f) = PoseToJoints(body_, frames_[f], &result.diagnostics);
   result.poses = std::move(frames_);  // the builder is finished with them

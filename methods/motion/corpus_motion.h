@@ -104,8 +104,11 @@ class ClipBuilder {
   void Idle(int frames);
   int num_frames() const { return static_cast<int>(frames_.size()); }
 
-  // Solves the pelvis heights and the swing feet, then computes the joints.
-  ClipResult Finish();
+  // Solves the pelvis heights and the swing feet, then computes the joints. With `liveliness`
+  // > 0 the upper body is never quite still, as a captured person's is not: slow smooth sway of
+  // the spine and head and drift of the hands (a few degrees and centimetres times liveliness,
+  // 0.2-1.5 Hz). Bones stay rigid and the feet are untouched.
+  ClipResult Finish(double liveliness = 0.0);
 
   const BodyShape& body() const { return body_; }
 
@@ -136,6 +139,7 @@ class ClipBuilder {
   void ApplyPelvisKeys(const std::vector<PelvisKey>& keys, int first, int last);
   void SetDesiredHeight(int first, int last, double height);
   void BlendArms(int first, int last, int ramp, const ArmPose (&arms)[2]);
+  void AddUpperBodySway(double liveliness);
   void AddFlight(int takeoff, int landing, int push, int absorb);
   double Envelope(int frame, int first, int last, int ramp) const;
   // Progress along a gait's path per frame (first..end): smoothstep speed ramps up to

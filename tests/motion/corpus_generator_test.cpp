@@ -79,7 +79,7 @@ TEST(Corpus, ClipsAreKinematicallyClean) {
     pooled.push_back({artifacts, static_cast<int>(j.rows())});
     // Planted feet do not move at all: a foot joint at its standing height (ankle, ball of the
     // foot) in two consecutive frames has the same position in both.
-    const corpus::BodyShape body = corpus::BodyShape::FromScale(clip.body_scale);
+    const corpus::BodyShape& body = clip.body;
     for (int t = 1; t < j.rows(); ++t) {
       for (int f : kFeet) {
         const double rest = (f == kLeftAnkle || f == kRightAnkle) ? body.ankle_height : body.ToeHeight();

@@ -1,5 +1,5 @@
 // rfb evaluator train --dataset DIR [--dataset DIR2 ...] --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
-//     [--lr-drop-epochs E1,E2.. [--lr-drop F]]
+//     [--lr-drop-epochs E1,E2.. [--lr-drop F]] [--feature-offset X] [--feature-noise X]
 //     [--threads T] [--word-vectors FILE] [--conv-hidden N --movement-dim N --motion-hidden N
 //     --text-hidden N | --paper-sizes] [--no-resume]
 //   trains the text-motion evaluator on DIR's train split (methods/evaluator/evaluator.h); with
@@ -174,6 +174,11 @@ void AddEvaluatorCommands(CLI::App& app) {
   train->add_option("--margin", train_args->options.margin, "contrastive margin")->capture_default_str();
   train->add_option("--word-dropout", train_args->options.word_dropout, "probability of dropping a word vector")->capture_default_str();
   train->add_option("--word-noise", train_args->options.word_noise, "noise std on word vectors, relative to their RMS")->capture_default_str();
+  train->add_option("--feature-offset", train_args->options.feature_offset,
+                    "std of a constant per-crop offset added to the normalised motion features (domain randomisation)")
+      ->capture_default_str();
+  train->add_option("--feature-noise", train_args->options.feature_noise, "std of per-frame noise on the normalised motion features")
+      ->capture_default_str();
   train->add_option("--threads", train_args->options.threads, "torch threads (1 = bit-identical)")->capture_default_str();
   train->add_option("--word-vectors", train_args->word_vectors, std::string("word vectors (default ") + evaluator::kDefaultWordVectors + ")");
   train->add_option("--conv-hidden", train_args->config.conv_hidden, "channels of the first convolution")->capture_default_str();
