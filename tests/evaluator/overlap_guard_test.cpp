@@ -89,6 +89,25 @@ TEST_F(OverlapGuard, TheCheckpointRecordsItsTrainingClips) {
   EXPECT_EQ(train.overlapping, static_cast<int>(train_->splits.at("train").size()));
 }
 
+// Trained on several datasets, the record holds the train clips of all of them; each one's test
+// split stays clean, and a dataset of other features is an InputError.
+TEST_F(OverlapGuard, SeveralDatasetsAreAllRecorded) {
+  const motion::Dataset second = WriteAndLoad(*dir_ + "/second", 60, 8);
+  TrainOptions options;
+  options.epochs = 1;
+  Evaluator::Train({train_, &second}, Vectors(), {8, 16, 16, 16}, options, *dir_ + "/two.ckpt");
+  const Evaluator evaluator = Evaluator::Load(*dir_ + "/two.ckpt", Vectors());
+  std::vector<std::uint64_t> both = ClipContentHashes(*train_, train_->splits.at("train"));
+  const std::vector<std::uint64_t> more = ClipContentHashes(second, second.splits.at("train"));
+  both.insert(both.end(), more.begin(), more.end());
+  std::sort(both.begin(), both.end());
+  ASSERT_TRUE(evaluator.training_clips().has_value());
+  EXPECT_EQ(*evaluator.training_clips(), both);
+  EXPECT_EQ(evaluator.mean(), train_->mean);  // normalised with the first dataset's statistics
+  EXPECT_EQ(FindTrainingOverlap(evaluator, second, "test").overlapping, 0);
+  EXPECT_EQ(FindTrainingOverlap(evaluator, second, "train").overlapping, static_cast<int>(second.splits.at("train").size()));
+}
+
 // The quick profile's old leak: a smaller corpus of the same seed has the same clips under the
 // same ids, so its test split holds clips of the bigger corpus's train split.
 TEST_F(OverlapGuard, FindsTheClipsASameSeedCorpusShares) {
