@@ -13,8 +13,14 @@
 #include <numeric>
 #include <optional>
 #include <random>
+#include <sstream>
+#include <string_view>
 
+#include "methods/evaluator/training_record.h"
+#include "methods/training/resumable_training.h"
+#include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/hash.h"
 #include "sim/util/random.h"
 
 namespace rfb::evaluator {
@@ -193,6 +199,7 @@ struct Header {
   int input_dim = 0, word_dim = 0;
   std::uint64_t word_checksum = 0;
   Eigen::VectorXd mean, std;
+  std::optional<std::vector<std::uint64_t>> training_clips;  // training_record.h; absent in old checkpoints
 };
 
 void WriteHeader(torch::serialize::OutputArchive& archive, const Header& h) {
@@ -204,6 +211,13 @@ void WriteHeader(torch::serialize::OutputArchive& archive, const Header& h) {
   archive.write("word_vectors_checksum", torch::tensor({checksum}));
   archive.write("mean", FromEigen(h.mean));
   archive.write("std", FromEigen(h.std));
+  if (h.training_clips) {
+    torch::Tensor hashes = torch::empty({static_cast<std::int64_t>(h.training_clips->size())}, torch::kLong);
+    if (!h.training_clips->empty()) {
+      std::memcpy(hashes.data_ptr<std::int64_t>(), h.training_clips->data(), sizeof(std::uint64_t) * h.training_clips->size());
+    }
+    archive.write("training_clip_hashes", hashes);
+  }
 }
 
 Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& path) {
@@ -225,13 +239,19 @@ Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& pa
   std::memcpy(&h.word_checksum, &sum, sizeof sum);
   h.mean = VectorFromTensor(mean);
   h.std = VectorFromTensor(std);
+  torch::Tensor hashes;
+  if (archive.try_read("training_clip_hashes", hashes)) {
+    const torch::Tensor c = hashes.to(torch::kLong).contiguous();
+    std::vector<std::uint64_t> values(static_cast<size_t>(c.numel()));
+    if (!values.empty()) std::memcpy(values.data(), c.data_ptr<std::int64_t>(), sizeof(std::uint64_t) * values.size());
+    if (!std::is_sorted(values.begin(), values.end())) ThrowInputError(path, 0, "training_clip_hashes: expected sorted hashes");
+    h.training_clips = std::move(values);
+  }
   return h;
 }
 
 void SaveAtomically(torch::serialize::OutputArchive& archive, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  archive.save_to(tmp);
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, [&](std::ostream& stream) { archive.save_to(stream); });
 }
 
 std::string ConfigText(const EvaluatorConfig& c) {
@@ -255,6 +275,7 @@ struct Evaluator::Impl {
   Eigen::VectorXd mean, std;
   int feature_dim = 0;
   std::string description;
+  std::optional<std::vector<std::uint64_t>> training_clips;
   Net net{nullptr};
   std::optional<torch::jit::Module> script;
 
@@ -281,6 +302,7 @@ const Eigen::VectorXd& Evaluator::std() const { return impl_->std; }
 const WordVectors& Evaluator::word_vectors() const { return *impl_->vectors; }
 std::string Evaluator::Describe() const { return impl_->description; }
 int Evaluator::feature_dim() const { return impl_->feature_dim; }
+const std::optional<std::vector<std::uint64_t>>& Evaluator::training_clips() const { return impl_->training_clips; }
 
 Evaluator Evaluator::Load(const std::string& path, const WordVectors& vectors, const Eigen::VectorXd& mean,
                           const Eigen::VectorXd& std) {
@@ -304,6 +326,7 @@ Evaluator Evaluator::Load(const std::string& path, const WordVectors& vectors, c
     }
     impl->mean = h.mean;
     impl->std = h.std;
+    impl->training_clips = h.training_clips;
     impl->feature_dim = static_cast<int>(h.mean.size());
     impl->net = Net(h.input_dim, h.word_dim, h.config, 0.0);
     torch::serialize::InputArchive model;
@@ -391,194 +414,204 @@ Eigen::MatrixXd Evaluator::EncodeTexts(const std::vector<const std::vector<motio
 
 TrainSummary Evaluator::Train(const motion::Dataset& dataset, const WordVectors& vectors, const EvaluatorConfig& config,
                               const TrainOptions& options, const std::string& out) {
-  const auto start_time = std::chrono::steady_clock::now();
-  auto split = dataset.splits.find("train");
-  if (split == dataset.splits.end() || split->second.empty()) ThrowInputError(dataset.root + "/train.txt", 0, "expected a non-empty train split");
-  if (dataset.mean.size() == 0) ThrowInputError(dataset.root + "/Mean.npy", 0, "expected the dataset's Mean.npy and Std.npy");
-  if (options.batch_size < 2) ThrowInputError("--batch", 0, "expected a batch of at least 2");
-  const double fps = dataset.skeleton ? dataset.skeleton->fps : 20.0;
+  return Train(std::vector<const motion::Dataset*>{&dataset}, vectors, config, options, out);
+}
 
-  // Normalised clips and their (caption, crop) pairs.
+TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& datasets, const WordVectors& vectors,
+                              const EvaluatorConfig& config, const TrainOptions& options, const std::string& out) {
+  const auto start_time = std::chrono::steady_clock::now();
+  if (datasets.empty()) throw std::invalid_argument("Evaluator::Train: no dataset");
+  const motion::Dataset& first = *datasets.front();
+  if (first.mean.size() == 0) ThrowInputError(first.root + "/Mean.npy", 0, "expected the dataset's Mean.npy and Std.npy");
+  if (options.batch_size < 2) ThrowInputError("--batch", 0, "expected a batch of at least 2");
+
+  // Normalised clips (all with the first dataset's Mean/Std) and their (caption, crop) pairs.
   std::vector<MatrixRXf> clips;
   std::vector<TrainPair> pairs;
-  for (const std::string& id : split->second) {
-    const motion::MotionClip* clip = dataset.Find(id);
-    if (!clip || clip->features.rows() == 0) ThrowInputError(dataset.root + "/new_joint_vecs/" + id + ".npy", 0, "train clip without features");
-    if (clip->captions.empty()) ThrowInputError(dataset.root + "/texts/" + id + ".txt", 0, "train clip without captions");
-    const int rows = static_cast<int>(clip->features.rows());
-    clips.push_back(MakeMotionInput(clip->features, dataset.mean, dataset.std, id, rows / kFramesPerStep * kFramesPerStep));
-    for (const motion::Caption& caption : clip->captions) {
-      auto [begin, end] = motion::CaptionFrameRange(caption, static_cast<int>(clips.back().rows()), fps);
-      if (end - begin < 2 * kFramesPerStep) continue;  // too short a crop to encode
-      pairs.push_back({static_cast<int>(clips.size()) - 1, begin, end, MakeTextInput(caption.tokens, vectors),
-                       static_cast<int>(clips.size()) - 1, caption.text});
+  std::vector<std::uint64_t> training_clips;
+  for (const motion::Dataset* data : datasets) {
+    const motion::Dataset& dataset = *data;
+    auto split = dataset.splits.find("train");
+    if (split == dataset.splits.end() || split->second.empty()) ThrowInputError(dataset.root + "/train.txt", 0, "expected a non-empty train split");
+    const double fps = dataset.skeleton ? dataset.skeleton->fps : 20.0;
+    for (const std::string& id : split->second) {
+      const motion::MotionClip* clip = dataset.Find(id);
+      if (!clip || clip->features.rows() == 0) ThrowInputError(dataset.root + "/new_joint_vecs/" + id + ".npy", 0, "train clip without features");
+      if (clip->captions.empty()) ThrowInputError(dataset.root + "/texts/" + id + ".txt", 0, "train clip without captions");
+      if (clip->features.cols() != first.mean.size()) {
+        ThrowInputError(dataset.root + "/new_joint_vecs/" + id + ".npy", 0,
+                        "expected " + std::to_string(first.mean.size()) + " feature columns as " + first.root + "'s Mean.npy, got " +
+                            std::to_string(clip->features.cols()));
+      }
+      const int rows = static_cast<int>(clip->features.rows());
+      training_clips.push_back(ClipContentHash(clip->features));
+      clips.push_back(MakeMotionInput(clip->features, first.mean, first.std, id, rows / kFramesPerStep * kFramesPerStep));
+      for (const motion::Caption& caption : clip->captions) {
+        auto [begin, end] = motion::CaptionFrameRange(caption, static_cast<int>(clips.back().rows()), fps);
+        if (end - begin < 2 * kFramesPerStep) continue;  // too short a crop to encode
+        pairs.push_back({static_cast<int>(clips.size()) - 1, begin, end, MakeTextInput(caption.tokens, vectors),
+                         static_cast<int>(clips.size()) - 1, caption.text});
+      }
     }
   }
+  std::sort(training_clips.begin(), training_clips.end());
+  training_clips.erase(std::unique(training_clips.begin(), training_clips.end()), training_clips.end());
   if (static_cast<int>(pairs.size()) < options.batch_size) {
-    ThrowInputError(dataset.root + "/train.txt", 0, "expected at least one batch of " + std::to_string(options.batch_size) + " caption pairs");
+    ThrowInputError(first.root + "/train.txt", 0, "expected at least one batch of " + std::to_string(options.batch_size) + " caption pairs");
   }
 
   torch::set_num_threads(std::max(1, options.threads));
   torch::manual_seed(options.seed);
-  Header header{config, static_cast<int>(clips.front().cols()), vectors.dim(), vectors.checksum(), dataset.mean, dataset.std};
+  Header header{config, static_cast<int>(clips.front().cols()), vectors.dim(), vectors.checksum(), first.mean, first.std, training_clips};
   Net net(header.input_dim, header.word_dim, config, options.dropout);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(options.learning_rate));
-  const torch::Tensor run_key = torch::tensor(std::vector<double>{static_cast<double>(options.seed), options.learning_rate,
-                                                                  static_cast<double>(options.batch_size), options.margin,
-                                                                  options.word_dropout, options.word_noise, options.dropout,
-                                                                  static_cast<double>(pairs.size())});
+  // Everything that decides the batches; a state of another run is refused.
+  training::RunKey run_key;
+  run_key.numbers = {static_cast<double>(options.seed), options.learning_rate, static_cast<double>(options.batch_size), options.margin,
+                     options.word_dropout, options.word_noise, options.dropout, static_cast<double>(pairs.size()),
+                     options.feature_offset, options.feature_noise, static_cast<double>(header.input_dim),
+                     static_cast<double>(header.word_dim)};
+  std::uint64_t data_hash = Fnv1a(std::string_view(reinterpret_cast<const char*>(first.mean.data()), sizeof(double) * first.mean.size()));
+  data_hash = Fnv1a(std::string_view(reinterpret_cast<const char*>(training_clips.data()), sizeof(std::uint64_t) * training_clips.size()),
+                    data_hash);
+  run_key.text = ConfigText(config) + " words " + HashText(header.word_checksum) + " data " + HashText(data_hash);
   const int batches = static_cast<int>(pairs.size()) / options.batch_size;
   TrainSummary summary;
   summary.pairs = static_cast<int>(pairs.size());
-  int first_epoch = 0, first_batch = 0;
-  double loss_sum = 0.0;
   const std::string state_path = out + ".state";
-  if (options.resume && std::filesystem::exists(state_path)) {
-    torch::serialize::InputArchive state;
-    state.load_from(state_path);
-    const Header saved = ReadHeader(state, state_path);
-    torch::Tensor saved_key, position;
-    state.read("run", saved_key);
-    state.read("position", position);
-    const bool same = saved.input_dim == header.input_dim && saved.word_dim == header.word_dim &&
-                      saved.word_checksum == header.word_checksum && ConfigText(saved.config) == ConfigText(config) &&
-                      saved_key.sizes() == run_key.sizes() && torch::equal(saved_key, run_key) &&
-                      saved.mean.size() == header.mean.size() && saved.mean == header.mean;
-    if (!same) ThrowInputError(state_path, 0, "a training state of a different run (other data, sizes or options); delete it to start afresh");
-    torch::serialize::InputArchive model, adam;
-    state.read("model", model);
-    state.read("optimizer", adam);
-    net->load(model);
-    optimizer.load(adam);
-    first_epoch = static_cast<int>(position[0].item<double>());
-    first_batch = static_cast<int>(position[1].item<double>());
-    loss_sum = position[2].item<double>();
-    // The epochs the state has trained (a partial one included) must keep their rates. States
-    // from before the schedule existed trained every epoch at the run's constant rate.
-    const int trained = first_epoch + (first_batch > 0 ? 1 : 0);
-    torch::Tensor history;
-    if (!state.try_read("lr_history", history)) history = torch::full({trained}, options.learning_rate, torch::kDouble);
-    for (int e = 0; e < trained; ++e) {
-      const double before = history[e].item<double>(), now = ScheduledRate(options, e);
-      if (std::abs(before - now) > 1e-12 * before) {
-        ThrowInputError(state_path, 0, "epoch " + std::to_string(e + 1) + " was trained at learning rate " + std::to_string(before) +
-                                           " but this schedule gives it " + std::to_string(now) +
-                                           "; a resumed run may only change the rate of epochs still to come");
+  training::Position start;
+  if (options.resume) {
+    if (std::optional<training::SavedState> state = training::LoadState(state_path, run_key)) {
+      std::istringstream bytes(state->payload);
+      torch::serialize::InputArchive archive, model, adam;
+      archive.load_from(bytes);
+      archive.read("model", model);
+      archive.read("optimizer", adam);
+      net->load(model);
+      optimizer.load(adam);
+      start = state->position;
+      // The epochs the state has trained (a partial one included) must keep their rates.
+      const int trained = start.epoch + (start.batch > 0 ? 1 : 0);
+      torch::Tensor history;
+      archive.read("lr_history", history);
+      for (int e = 0; e < trained; ++e) {
+        const double before = history[e].item<double>(), now = ScheduledRate(options, e);
+        if (std::abs(before - now) > 1e-12 * before) {
+          ThrowInputError(state_path, 0, "epoch " + std::to_string(e + 1) + " was trained at learning rate " + std::to_string(before) +
+                                             " but this schedule gives it " + std::to_string(now) +
+                                             "; a resumed run may only change the rate of epochs still to come");
+        }
       }
+      summary.resumed_epoch = start.epoch;
+      summary.resumed_batch = start.batch;
     }
-    summary.resumed_epoch = first_epoch;
-    summary.resumed_batch = first_batch;
   }
-  auto save = [&](const std::string& path, bool with_state, int epoch, int batch) {
-    torch::serialize::OutputArchive archive;
+  auto write_checkpoint = [&] {
+    torch::serialize::OutputArchive archive, model;
     WriteHeader(archive, header);
-    torch::serialize::OutputArchive model;
     net->save(model);
     archive.write("model", model);
-    if (with_state) {
-      torch::serialize::OutputArchive adam;
-      optimizer.save(adam);
-      archive.write("optimizer", adam);
-      archive.write("run", run_key);
-      archive.write("position", torch::tensor(std::vector<double>{static_cast<double>(epoch), static_cast<double>(batch), loss_sum}));
-      std::vector<double> history;
-      for (int e = 0; e < epoch + (batch > 0 ? 1 : 0); ++e) history.push_back(ScheduledRate(options, e));
-      archive.write("lr_history", torch::tensor(history, torch::kDouble));
-    }
-    SaveAtomically(archive, path);
+    SaveAtomically(archive, out);
+  };
+  auto save = [&](const training::Position& position, bool epoch_finished) {
+    torch::serialize::OutputArchive archive, model, adam;
+    net->save(model);
+    optimizer.save(adam);
+    archive.write("model", model);
+    archive.write("optimizer", adam);
+    std::vector<double> history;
+    for (int e = 0; e < position.epoch + (position.batch > 0 ? 1 : 0); ++e) history.push_back(ScheduledRate(options, e));
+    archive.write("lr_history", torch::tensor(history, torch::kDouble));
+    std::ostringstream payload;
+    archive.save_to(payload);
+    training::SaveState(state_path, run_key, position, payload.str());
+    if (epoch_finished) write_checkpoint();  // the latest finished epoch is always usable
   };
 
   net->train();
-  const double seconds_before = 0.0;
-  for (int epoch = first_epoch; epoch < options.epochs; ++epoch) {
+  std::vector<int> order(pairs.size());
+  auto begin_epoch = [&](int epoch) {
     // The epoch's order depends only on (seed, epoch).
     std::mt19937_64 order_rng(BatchSeed(options.seed, epoch, -1));
-    std::vector<int> order(pairs.size());
     std::iota(order.begin(), order.end(), 0);
     for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[UniformBelow(order_rng, i + 1)]);
-    if (epoch != first_epoch || first_batch == 0) loss_sum = 0.0;
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(ScheduledRate(options, epoch));
     }
-    for (int b = (epoch == first_epoch ? first_batch : 0); b < batches; ++b) {
-      if (options.stop && options.stop->load()) {
-        save(state_path, true, epoch, b);
-        summary.stopped = true;
-        summary.epochs_done = epoch;
-        summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-        return summary;
-      }
-      const std::uint64_t batch_seed = BatchSeed(options.seed, epoch, b);
-      std::mt19937_64 rng(batch_seed);
-      torch::manual_seed(batch_seed);
-      // Random crops as T2M: a multiple of 4 frames (one step shorter half of the time), at
-      // most 196, at a random offset.
-      std::vector<MatrixRXf> crops;
-      std::vector<const TextInput*> texts;
-      std::vector<int> clip_of;
-      std::vector<const std::string*> caption_of;
-      for (int i = 0; i < options.batch_size; ++i) {
-        const TrainPair& p = pairs[static_cast<size_t>(order[static_cast<size_t>(b * options.batch_size + i)])];
-        const int length = p.end - p.begin;
-        int frames = length / kFramesPerStep * kFramesPerStep;
-        if (UniformBelow(rng, 3) == 0 && frames > 2 * kFramesPerStep) frames -= kFramesPerStep;
-        frames = std::min(frames, kMaxMotionFrames);
-        const int offset = p.begin + static_cast<int>(UniformBelow(rng, static_cast<std::uint64_t>(length - frames + 1)));
-        crops.push_back(clips[static_cast<size_t>(p.motion)].middleRows(offset, frames));
-        texts.push_back(&p.text);
-        clip_of.push_back(p.clip);
-        caption_of.push_back(&p.caption);
-      }
-      std::vector<const MatrixRXf*> crop_ptrs;
-      for (const MatrixRXf& c : crops) crop_ptrs.push_back(&c);
-      const MotionBatch motion_batch = MakeMotionBatch(crop_ptrs);
-      TextBatch text_batch = MakeTextBatch(texts);
-      // Word dropout and noise (torch's generator, reseeded for the batch above).
-      {
-        auto words = text_batch.words;
-        const auto rms = words.pow(2).mean(-1, true).sqrt();
-        const auto keep = (torch::rand({words.size(0), words.size(1), 1}) >= options.word_dropout).to(torch::kFloat);
-        text_batch.words = (words + torch::randn_like(words) * rms * options.word_noise) * keep;
-      }
-      const int shift = 1 + static_cast<int>(UniformBelow(rng, static_cast<std::uint64_t>(options.batch_size - 1)));
-      std::vector<std::int64_t> shifted(static_cast<size_t>(options.batch_size));
-      std::vector<float> negative_mask(static_cast<size_t>(options.batch_size));
-      for (int i = 0; i < options.batch_size; ++i) {
-        const int j = (i + shift) % options.batch_size;
-        shifted[static_cast<size_t>(i)] = j;
-        negative_mask[static_cast<size_t>(i)] =
-            (clip_of[static_cast<size_t>(i)] != clip_of[static_cast<size_t>(j)] && *caption_of[static_cast<size_t>(i)] != *caption_of[static_cast<size_t>(j)])
-                ? 1.0f : 0.0f;
-      }
-      const torch::Tensor text_embedding = net->text->forward(text_batch.words, text_batch.pos, text_batch.lengths);
-      const torch::Tensor motion_embedding = net->motion->forward(motion_batch.motion, motion_batch.frames);
-      const torch::Tensor positive = (text_embedding - motion_embedding).pow(2).sum(-1);
-      const torch::Tensor negative_distance =
-          (text_embedding - motion_embedding.index_select(0, torch::tensor(shifted))).pow(2).sum(-1).add(1e-12).sqrt();
-      const torch::Tensor mask = torch::tensor(negative_mask);
-      const torch::Tensor negative = (torch::clamp_min(options.margin - negative_distance, 0.0).pow(2) * mask).sum() / mask.sum().clamp_min(1.0);
-      const torch::Tensor loss = positive.mean() + negative;
-      optimizer.zero_grad();
-      loss.backward();
-      optimizer.step();
-      loss_sum += loss.item<double>();
-      const bool epoch_end = b + 1 == batches;
-      if (options.progress && (epoch_end || (options.progress_every > 0 && (b + 1) % options.progress_every == 0))) {
-        const double seconds = seconds_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-        options.progress(epoch + 1, options.epochs, b + 1, batches, loss_sum / (b + 1), seconds);
-      }
+  };
+  auto train_batch = [&](int epoch, int b) {
+    const std::uint64_t batch_seed = BatchSeed(options.seed, epoch, b);
+    std::mt19937_64 rng(batch_seed);
+    torch::manual_seed(batch_seed);
+    // Random crops as T2M (RandomCrop, inputs.h).
+    std::vector<MatrixRXf> crops;
+    std::vector<const TextInput*> texts;
+    std::vector<int> clip_of;
+    std::vector<const std::string*> caption_of;
+    for (int i = 0; i < options.batch_size; ++i) {
+      const TrainPair& p = pairs[static_cast<size_t>(order[static_cast<size_t>(b * options.batch_size + i)])];
+      const auto [crop_begin, crop_end] = RandomCrop(p.begin, p.end, rng);
+      crops.push_back(clips[static_cast<size_t>(p.motion)].middleRows(crop_begin, crop_end - crop_begin));
+      texts.push_back(&p.text);
+      clip_of.push_back(p.clip);
+      caption_of.push_back(&p.caption);
     }
-    summary.last_epoch_loss = loss_sum / batches;
-    summary.epochs_done = epoch + 1;
-    save(state_path, true, epoch + 1, 0);
-    save(out, false, epoch + 1, 0);  // the latest finished epoch is always usable
-  }
+    std::vector<const MatrixRXf*> crop_ptrs;
+    for (const MatrixRXf& c : crops) crop_ptrs.push_back(&c);
+    MotionBatch motion_batch = MakeMotionBatch(crop_ptrs);
+    if (options.feature_offset > 0.0 || options.feature_noise > 0.0) {
+      const auto& m = motion_batch.motion;  // (B, T, D); padding past each crop stays zero
+      const auto valid = (torch::arange(m.size(1), torch::kLong).unsqueeze(0) < motion_batch.frames.unsqueeze(1)).to(m.dtype()).unsqueeze(2);
+      const auto offset = torch::randn({m.size(0), 1, m.size(2)}) * options.feature_offset;
+      motion_batch.motion = m + (offset + torch::randn_like(m) * options.feature_noise) * valid;
+    }
+    TextBatch text_batch = MakeTextBatch(texts);
+    // Word dropout and noise (torch's generator, reseeded for the batch above).
+    {
+      auto words = text_batch.words;
+      const auto rms = words.pow(2).mean(-1, true).sqrt();
+      const auto keep = (torch::rand({words.size(0), words.size(1), 1}) >= options.word_dropout).to(torch::kFloat);
+      text_batch.words = (words + torch::randn_like(words) * rms * options.word_noise) * keep;
+    }
+    const int shift = 1 + static_cast<int>(UniformBelow(rng, static_cast<std::uint64_t>(options.batch_size - 1)));
+    std::vector<std::int64_t> shifted(static_cast<size_t>(options.batch_size));
+    std::vector<float> negative_mask(static_cast<size_t>(options.batch_size));
+    for (int i = 0; i < options.batch_size; ++i) {
+      const int j = (i + shift) % options.batch_size;
+      shifted[static_cast<size_t>(i)] = j;
+      negative_mask[static_cast<size_t>(i)] =
+          (clip_of[static_cast<size_t>(i)] != clip_of[static_cast<size_t>(j)] && *caption_of[static_cast<size_t>(i)] != *caption_of[static_cast<size_t>(j)])
+              ? 1.0f : 0.0f;
+    }
+    const torch::Tensor text_embedding = net->text->forward(text_batch.words, text_batch.pos, text_batch.lengths);
+    const torch::Tensor motion_embedding = net->motion->forward(motion_batch.motion, motion_batch.frames);
+    const torch::Tensor positive = (text_embedding - motion_embedding).pow(2).sum(-1);
+    const torch::Tensor negative_distance =
+        (text_embedding - motion_embedding.index_select(0, torch::tensor(shifted))).pow(2).sum(-1).add(1e-12).sqrt();
+    const torch::Tensor mask = torch::tensor(negative_mask);
+    const torch::Tensor negative = (torch::clamp_min(options.margin - negative_distance, 0.0).pow(2) * mask).sum() / mask.sum().clamp_min(1.0);
+    const torch::Tensor loss = positive.mean() + negative;
+    optimizer.zero_grad();
+    loss.backward();
+    optimizer.step();
+    return loss.item<double>();
+  };
+  training::LoopOptions loop;
+  loop.epochs = options.epochs;
+  loop.batches = batches;
+  loop.stop = options.stop;
+  loop.progress_every = options.progress_every;
+  loop.progress = options.progress;
+  const training::LoopResult result = training::RunEpochs(loop, start, begin_epoch, train_batch, save);
+  summary.stopped = result.stopped;
+  summary.last_epoch_loss = result.last_epoch_loss;
+  summary.epochs_done = result.epochs_done;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  if (result.stopped) return summary;
   // The state stays: the same command with a larger --epochs trains on from it. `out` is
   // (re)written here too, so that a state resumed with nothing left to train still yields it.
   net->eval();
-  save(out, false, options.epochs, 0);
-  summary.epochs_done = std::max(first_epoch, options.epochs);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  write_checkpoint();
   return summary;
 }
 

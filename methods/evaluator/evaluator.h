@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,12 @@ struct TrainOptions {
   double word_dropout = 0.1;
   double word_noise = 0.3;
   double dropout = 0.1;  // after the first convolution
+  // Domain randomisation of the motions (in units of the normalised features): each training crop
+  // gets a constant random offset of this std per feature column (a posture or rig bias: real
+  // captures differ from the synthetic corpus mostly by such per-clip biases of bone directions)
+  // and per-frame Gaussian noise of `feature_noise`. 0 = off.
+  double feature_offset = 0.0;
+  double feature_noise = 0.0;
   int threads = 1;       // torch intra-op threads; 1 = bit-identical results
   // Checkpoint of the running state ("<out>.state"): written at every epoch end and when `stop`
   // becomes true (at the next batch boundary); a run finds it and resumes from it (a larger
@@ -105,8 +112,14 @@ class Evaluator {
 
   // Trains on the dataset's "train" split (features and captions needed) and writes the
   // checkpoint to `out` atomically after every epoch. Deterministic for a given seed and threads = 1.
+  // The checkpoint records the content hash (ClipContentHash) of every training clip.
   static TrainSummary Train(const motion::Dataset& dataset, const WordVectors& vectors, const EvaluatorConfig& config,
                             const TrainOptions& options, const std::string& out);
+  // The same on the train splits of several datasets together (e.g. the synthetic corpus and a
+  // real one). Features are normalised with the first dataset's Mean/Std, which the checkpoint
+  // keeps; every dataset must have the same feature dimension.
+  static TrainSummary Train(const std::vector<const motion::Dataset*>& datasets, const WordVectors& vectors,
+                            const EvaluatorConfig& config, const TrainOptions& options, const std::string& out);
 
   // Embeddings, one row per input (N x 512), in batches of `batch_size`. Features are raw
   // (unnormalised, with contacts); each is cut to a multiple of 4 frames, at most 196.
@@ -127,6 +140,9 @@ class Evaluator {
   const WordVectors& word_vectors() const;
   std::string Describe() const;  // "checkpoint (quick: conv 128 ...)" or "TorchScript FILE"
   int feature_dim() const;       // 263 for HumanML3D
+  // ClipContentHash of every clip it was trained on, sorted; nullopt when unknown (a TorchScript
+  // module, or a checkpoint written before checkpoints recorded it).
+  const std::optional<std::vector<std::uint64_t>>& training_clips() const;
 
   ~Evaluator();
   Evaluator(Evaluator&&) noexcept;
