@@ -98,8 +98,10 @@ TEST_F(EvalGenMultiModality, ZeroForIdenticalRepeatsAndGrowsWithNoise) {
     std::printf("noise %.2f std: MultiModality %.4f ± %.4f\n", sigmas[i], scores.back(),
                 row.metrics.multimodality->ci95);
   }
-  EXPECT_EQ(scores[0], 0.0);
-  EXPECT_GT(scores[1], 0.0);
+  // Identical repeats: identical embeddings up to float32 rounding, which depends on the batch a
+  // motion is padded into (EvaluatorTraining.EncodingDoesNotDependOnTheBatch: < 1e-4).
+  EXPECT_NEAR(scores[0], 0.0, 1e-4);
+  EXPECT_GT(scores[1], 1e-3);
   EXPECT_GT(scores[2], scores[1]);
 }
 
