@@ -1,5 +1,7 @@
 #include "tests/test_support.h"
 
+#include <unistd.h>
+
 #include <array>
 #include <cstdio>
 #include <cstdlib>
@@ -20,7 +22,12 @@ std::optional<std::string> ExternalPath(const std::string& relative) {
 
 std::string TempDir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "misc";
+  const auto* suite = ::testing::UnitTest::GetInstance()->current_test_suite();
+  // Outside a test (a suite's SetUpTestSuite), the suite's name and the process id: ctest runs
+  // the tests of one suite as concurrent processes, each setting the suite up in its own folder.
+  std::string name = info    ? std::string(info->test_suite_name()) + "." + info->name()
+                     : suite ? std::string(suite->name()) + ".suite." + std::to_string(::getpid())
+                             : "misc." + std::to_string(::getpid());
   for (char& c : name)
     if (c == '/') c = '_';
   std::filesystem::path dir = std::filesystem::path(RFB_BINARY_DIR) / "test_tmp" / name;

@@ -159,7 +159,7 @@ std::string GenerationTableMarkdown(const GenerationTable& table) {
   out += "\nmean ± 1.96·std/√n over n replications; Penetrate and Float: mean over frames, mm; Skate: foot sliding in contact, mm per "
          "frame; -- = not measured. Protocol per row:\n\n" +
          protocols;
-  for (const std::string& note : table.notes) out += "\n" + note + "\n";
+  for (const std::string& note : table.notes) out += "\nNote: " + note + "\n";
   return out;
 }
 

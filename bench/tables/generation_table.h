@@ -119,7 +119,7 @@ struct GenerationTable {
 // A Markdown table (GitHub pipe syntax) headed by "### <title>" when the title is set, one row
 // per method, each value "mean ± ci" with 3 decimals (as the paper prints them), then the
 // protocol of each row (a row short of the reference protocol is marked † in its method cell and
-// its shortfalls are listed), the units and the notes.
+// its shortfalls are listed), the units and each note as "Note: <note>".
 std::string GenerationTableMarkdown(const GenerationTable& table);
 
 // JSON: {"table": "generation", "title": ..., "columns": [...], "notes": [...], "rows": [{"method": ...,

@@ -230,7 +230,7 @@ TEST(GenerationTableMarkdown, LayoutFollowsTheTable1Columns) {
                       "Diversity over 150 pairs (protocol: 300)."),
             std::string::npos)
       << text;
-  EXPECT_NE(text.find("\nScored with --allow-overlap: 12 of the 4384"), std::string::npos) << text;
+  EXPECT_NE(text.find("\nNote: Scored with --allow-overlap: 12 of the 4384"), std::string::npos) << text;
 }
 
 TEST(GenerationTableJson, RoundTripKeepsEveryNumberExactly) {
