@@ -2,6 +2,7 @@
 // weights, rate drops resume but never rewrite trained epochs, encoding does not depend on the batch, the checkpoint refuses other word vectors.
 // Tiny networks on a tiny corpus so that each test takes seconds.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -22,7 +23,7 @@ const WordVectors& Vectors() {
 // 80 clips: 64 train (192 caption pairs, 6 batches of 32), 12 test.
 const motion::Dataset& TinyCorpus() {
   static const motion::Dataset dataset = [] {
-    const std::string dir = std::string(RFB_BINARY_DIR) + "/test_tmp/evaluator_tiny_corpus";
+    const std::string dir = std::string(RFB_BINARY_DIR) + "/test_tmp/evaluator_tiny_corpus." + std::to_string(::getpid());  // per process: ctest runs tests concurrently
     motion::CorpusOptions options;
     options.clips = 80;
     options.seed = 5;

@@ -2,6 +2,7 @@
 // against motion::JointsFromFeatures, determinism, resuming, and that training lowers the
 // reconstruction error. Tiny networks on a tiny corpus so that each test takes seconds.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <filesystem>
@@ -18,7 +19,7 @@ namespace {
 // 80 clips: 64 train (a few outside 40..199 frames are skipped), 12 test.
 const motion::Dataset& TinyCorpus() {
   static const motion::Dataset dataset = [] {
-    const std::string dir = std::string(RFB_BINARY_DIR) + "/test_tmp/generator_tiny_corpus";
+    const std::string dir = std::string(RFB_BINARY_DIR) + "/test_tmp/generator_tiny_corpus." + std::to_string(::getpid());  // per process: ctest runs tests concurrently
     motion::CorpusOptions options;
     options.clips = 80;
     options.seed = 5;
