@@ -30,24 +30,6 @@ std::string Format(const char* format, ...) {
 
 std::vector<double> Concat(const metrics::RPrecisionResult& r) { return {r.top_k[0], r.top_k[1], r.top_k[2], r.mm_dist}; }
 
-Eigen::MatrixXd Rows(const Eigen::MatrixXd& m, const std::vector<int>& rows) {
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), m.cols());
-  for (size_t i = 0; i < rows.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = m.row(rows[i]);
-  return out;
-}
-
-// One caption per clip: rows of split.text and of split.reference_motion.
-void DrawPairs(const EncodedSplit& split, std::mt19937_64& rng, std::vector<int>* text_rows, std::vector<int>* motion_rows) {
-  text_rows->clear();
-  motion_rows->clear();
-  for (const std::vector<int>& pairs : split.clip_pairs) {
-    if (pairs.empty()) continue;
-    const int pair = pairs[metrics::UniformIndex(rng, pairs.size())];
-    text_rows->push_back(pair);
-    motion_rows->push_back(split.pair_motion[static_cast<size_t>(pair)]);
-  }
-}
-
 struct Substitute {
   const char* lemma;
   const char* replacement;
@@ -152,12 +134,11 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
 
   // Shuffled: every caption against another clip's motion.
   const std::vector<metrics::MeanCI> shuffled = metrics::Replicate(replications, seed + 1, [&](std::mt19937_64& rng) {
-    std::vector<int> text_rows, motion_rows;
-    DrawPairs(split, rng, &text_rows, &motion_rows);
-    const std::vector<int> order = metrics::RandomPermutation(static_cast<int>(motion_rows.size()), rng);
-    std::vector<int> permuted;
-    for (int i : order) permuted.push_back(motion_rows[static_cast<size_t>(i)]);
-    return Concat(metrics::RPrecisionAndMMDist(Rows(split.text, text_rows), Rows(split.reference_motion, permuted), rng));
+    const std::vector<int> pairs = DrawCaptionPerClip(split, rng);
+    const std::vector<int> order = metrics::RandomPermutation(static_cast<int>(pairs.size()), rng);
+    std::vector<int> permuted;  // the motion of another clip's pair for every caption
+    for (int i : order) permuted.push_back(split.pair_motion[static_cast<size_t>(pairs[static_cast<size_t>(i)])]);
+    return Concat(metrics::RPrecisionAndMMDist(split.text(pairs, Eigen::all), split.reference_motion(permuted, Eigen::all), rng));
   });
   checks.shuffled_top1 = shuffled[0];
   checks.shuffled_top3 = shuffled[2];
@@ -175,7 +156,7 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
       std::mt19937_64 rng(metrics::ReplicationSeed(seed ^ 0xf100full, r));
       const std::vector<int> order = metrics::RandomPermutation(train_rows, rng);
       const std::vector<int> a(order.begin(), order.begin() + n), b(order.begin() + n, order.end());
-      floors.push_back(metrics::Fid(Rows(train.reference_motion, a), Rows(train.reference_motion, b)));
+      floors.push_back(metrics::Fid(train.reference_motion(a, Eigen::all), train.reference_motion(b, Eigen::all)));
     }
     checks.fid_floor = metrics::MeanWithCI(floors).mean;
     checks.fid_floor_max = *std::max_element(floors.begin(), floors.end());
@@ -236,7 +217,7 @@ EvaluatorChecks RunEvaluatorChecks(const Evaluator& evaluator, const motion::Dat
     std::vector<const std::vector<motion::CaptionToken>*> a, b;
     for (const auto& c : originals) a.push_back(&c.tokens);
     for (const auto& c : paraphrases) b.push_back(&c.tokens);
-    const Eigen::MatrixXd motion = Rows(split.reference_motion, motion_rows);
+    const Eigen::MatrixXd motion = split.reference_motion(motion_rows, Eigen::all);
     const Eigen::MatrixXd text_a = evaluator.EncodeTexts(a), text_b = evaluator.EncodeTexts(b);
     // The same shuffles for both (same seed), so the difference is the wording alone.
     const auto orig = metrics::Replicate(replications, seed + 2, [&](std::mt19937_64& rng) { return Concat(metrics::RPrecisionAndMMDist(text_a, motion, rng)); });

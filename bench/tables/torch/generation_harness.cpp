@@ -16,12 +16,6 @@ namespace {
 using evaluator::Evaluator;
 using evaluator::kFramesPerStep;
 
-Eigen::MatrixXd Rows(const Eigen::MatrixXd& m, const std::vector<int>& rows) {
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), m.cols());
-  for (size_t i = 0; i < rows.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = m.row(rows[i]);
-  return out;
-}
-
 // The stream of a replication's caption and crop draws, apart from the metrics' own draws.
 std::mt19937_64 DrawStream(std::uint64_t seed, int replication) { return std::mt19937_64(metrics::ReplicationSeed(seed ^ 0xca97105ull, replication)); }
 
@@ -42,6 +36,12 @@ Eigen::MatrixXd EncodeRandomCrops(const Evaluator& evaluator, const std::vector<
 std::string CI(const metrics::MeanCI& m, int digits = 3) { return fmt::format("{:.{}f} ± {:.{}f}", m.mean, digits, m.ci95, digits); }
 
 }  // namespace
+
+std::vector<int> DrawCaptionPerClip(const EncodedSplit& split, std::mt19937_64& rng) {
+  std::vector<int> pairs;
+  for (const std::vector<int>& clip : split.clip_pairs) pairs.push_back(clip[metrics::UniformIndex(rng, clip.size())]);
+  return pairs;
+}
 
 int DiversityPairs(Eigen::Index samples) { return static_cast<int>(std::min<Eigen::Index>(300, samples - 1)); }
 
@@ -92,18 +92,15 @@ GenerationMetrics GroundTruthMetrics(const Evaluator& evaluator, const EncodedSp
   return EvaluateGeneration(
       [&](int replication) {
         std::mt19937_64 rng = DrawStream(seed, replication);
-        std::vector<int> text_rows;
+        const std::vector<int> pairs = DrawCaptionPerClip(split, rng);
         std::vector<const motion::Features*> features;
         std::vector<std::pair<int, int>> ranges;
-        for (size_t c = 0; c < split.clip_pairs.size(); ++c) {
-          const std::vector<int>& pairs = split.clip_pairs[c];
-          const int pair = pairs[metrics::UniformIndex(rng, pairs.size())];
-          text_rows.push_back(pair);
+        for (size_t c = 0; c < pairs.size(); ++c) {
           features.push_back(&split.dataset->Find(split.clip_ids[c])->features);
-          ranges.push_back(split.pair_range[static_cast<size_t>(pair)]);
+          ranges.push_back(split.pair_range[static_cast<size_t>(pairs[c])]);
         }
         GenerationDraw d;
-        d.text = Rows(split.text, text_rows);
+        d.text = split.text(pairs, Eigen::all);
         d.generated = EncodeRandomCrops(evaluator, features, ranges, rng);
         return d;
       },

@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,10 @@ struct EncodedSplit {
 // Throws InputError for an unknown split or a clip without features or captions. Captions whose
 // range is shorter than 8 frames are left out (a clip left with none is skipped).
 EncodedSplit EncodeSplit(const evaluator::Evaluator& evaluator, const motion::Dataset& dataset, const std::string& split);
+
+// One caption per clip of the split, drawn uniformly as T2M's evaluation loader does: each
+// clip's pair, in clip order.
+std::vector<int> DrawCaptionPerClip(const EncodedSplit& split, std::mt19937_64& rng);
 
 // Diversity pairs for a set of `samples`: 300, or samples - 1 below 301.
 int DiversityPairs(Eigen::Index samples);
