@@ -4,9 +4,9 @@
 #include <cmath>
 #include <filesystem>
 #include <set>
-#include <toml++/toml.h>
 
 #include "sim/env/standing_pose.h"
+#include "sim/env/toml_reader.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 
@@ -15,170 +15,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Reads typed values out of one TOML table, naming file, line and key in every error.
-class TableReader {
- public:
-  TableReader(const toml::table& table, std::string file, std::string prefix, DeployConfig* config)
-      : table_(table), file_(std::move(file)), prefix_(std::move(prefix)), config_(config) {}
-
-  std::string Key(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
-
-  std::string WhereOf(const toml::node& node, const std::string& key) const {
-    const int line = static_cast<int>(node.source().begin.line);
-    return FormatLocation(file_, line, "key '" + Key(key) + "'");
-  }
-
-  [[noreturn]] void Fail(const toml::node& node, const std::string& key, const std::string& message) const {
-    throw InputError(WhereOf(node, key) + ": " + message);
-  }
-
-  const toml::node* Get(const std::string& key) {
-    seen_.insert(key);
-    const toml::node* node = table_.get(key);
-    if (node) config_->where[Key(key)] = FormatLocation(file_, static_cast<int>(node->source().begin.line), "");
-    return node;
-  }
-
-  // Keys of the table that no Get asked for are typos or unsupported options.
-  void RejectUnknown(const std::vector<std::string>& known) const {
-    for (const auto& [k, node] : table_) {
-      const std::string key(k.str());
-      if (seen_.count(key)) continue;
-      std::string list;
-      for (const std::string& n : known) list += (list.empty() ? "" : ", ") + n;
-      Fail(node, key, "unknown key (expected one of: " + list + ")");
-    }
-  }
-
-  bool Number(const std::string& key, double* out) {
-    const toml::node* n = Get(key);
-    if (!n) return false;
-    *out = NumberOf(*n, key);
-    return true;
-  }
-
-  double NumberOf(const toml::node& n, const std::string& key) const {
-    if (const auto* f = n.as_floating_point()) {
-      if (!std::isfinite(f->get())) Fail(n, key, "expected a finite number");
-      return f->get();
-    }
-    if (const auto* i = n.as_integer()) return static_cast<double>(i->get());
-    Fail(n, key, std::string("expected a number, found ") + TypeName(n));
-  }
-
-  bool Integer(const std::string& key, long long* out) {
-    const toml::node* n = Get(key);
-    if (!n) return false;
-    const auto* i = n->as_integer();
-    if (!i) Fail(*n, key, std::string("expected an integer, found ") + TypeName(*n));
-    *out = i->get();
-    return true;
-  }
-
-  bool Bool(const std::string& key, bool* out) {
-    const toml::node* n = Get(key);
-    if (!n) return false;
-    const auto* b = n->as_boolean();
-    if (!b) Fail(*n, key, std::string("expected true or false, found ") + TypeName(*n));
-    *out = b->get();
-    return true;
-  }
-
-  bool String(const std::string& key, std::string* out) {
-    const toml::node* n = Get(key);
-    if (!n) return false;
-    const auto* s = n->as_string();
-    if (!s) Fail(*n, key, std::string("expected a string, found ") + TypeName(*n));
-    *out = s->get();
-    return true;
-  }
-
-  bool Numbers(const std::string& key, std::vector<double>* out, bool allow_scalar) {
-    const toml::node* n = Get(key);
-    if (!n) return false;
-    *out = NumbersOf(*n, key, allow_scalar);
-    return true;
-  }
-
-  std::vector<double> NumbersOf(const toml::node& n, const std::string& key, bool allow_scalar) const {
-    if (allow_scalar && (n.is_floating_point() || n.is_integer())) return {NumberOf(n, key)};
-    const auto* a = n.as_array();
-    if (!a) Fail(n, key, std::string(allow_scalar ? "expected a number or an array of numbers" : "expected an array of numbers") +
-                             ", found " + TypeName(n));
-    std::vector<double> values;
-    for (size_t i = 0; i < a->size(); ++i) values.push_back(NumberOf(*a->get(i), key + "[" + std::to_string(i) + "]"));
-    if (values.empty()) Fail(n, key, "expected a non-empty array");
-    return values;
-  }
-
-  bool Strings(const std::string& key, std::vector<std::string>* out) {
-    const toml::node* n = Get(key);
-    if (!n) return false;
-    const auto* a = n->as_array();
-    if (!a) Fail(*n, key, std::string("expected an array of strings, found ") + TypeName(*n));
-    out->clear();
-    for (size_t i = 0; i < a->size(); ++i) {
-      const auto* s = a->get(i)->as_string();
-      if (!s) Fail(*a->get(i), key + "[" + std::to_string(i) + "]", std::string("expected a string, found ") + TypeName(*a->get(i)));
-      out->push_back(s->get());
-    }
-    if (out->empty()) Fail(*n, key, "expected a non-empty array");
-    return true;
-  }
-
-  // One number, an array (policy order) or a table joint name -> number.
-  bool PerJoint(const std::string& key, PerJointValues* out) {
-    const toml::node* n = Get(key);
-    if (!n) return false;
-    out->where = WhereOf(*n, key);
-    if (const auto* t = n->as_table()) {
-      for (const auto& [k, v] : *t) out->by_name[std::string(k.str())] = NumberOf(v, key + "." + std::string(k.str()));
-      if (out->by_name.empty()) Fail(*n, key, "expected a non-empty table");
-    } else {
-      out->list = NumbersOf(*n, key, true);
-    }
-    return true;
-  }
-
-  const toml::table* Table(const std::string& key) {
-    const toml::node* n = Get(key);
-    if (!n) return nullptr;
-    const auto* t = n->as_table();
-    if (!t) Fail(*n, key, std::string("expected a table [") + Key(key) + "], found " + TypeName(*n));
-    return t;
-  }
-
-  static const char* TypeName(const toml::node& n) {
-    switch (n.type()) {
-      case toml::node_type::table: return "a table";
-      case toml::node_type::array: return "an array";
-      case toml::node_type::string: return "a string";
-      case toml::node_type::integer: return "an integer";
-      case toml::node_type::floating_point: return "a float";
-      case toml::node_type::boolean: return "a boolean";
-      case toml::node_type::date: return "a date";
-      case toml::node_type::time: return "a time";
-      case toml::node_type::date_time: return "a date-time";
-      default: return "nothing";
-    }
-  }
-
-  const std::string& file() const { return file_; }
-
- private:
-  const toml::table& table_;
-  std::string file_, prefix_;
-  DeployConfig* config_;
-  std::set<std::string> seen_;
-};
-
 std::string Resolve(const std::string& deploy_file, const std::string& path) {
   if (path.empty() || fs::path(path).is_absolute()) return path;
   const fs::path dir = fs::path(deploy_file).parent_path();
   return (dir / path).lexically_normal().string();
 }
 
-void RequirePositive(const TableReader& r, const toml::table& t, const std::string& key, double value, bool allow_zero = false) {
+void RequirePositive(const TomlTableReader& r, const toml::table& t, const std::string& key, double value, bool allow_zero = false) {
   if (allow_zero ? value >= 0.0 : value > 0.0) return;
   r.Fail(*t.get(key), key, std::string("expected a number ") + (allow_zero ? ">= 0" : "> 0") + ", found " + std::to_string(value));
 }
@@ -200,7 +43,7 @@ DeployConfig ParseDeployConfig(const std::string& text, const std::string& path)
   }
   DeployConfig c;
   c.file = path;
-  TableReader top(root, path, "", &c);
+  TomlTableReader top(root, path, "", &c.where);
 
   std::string model, policy;
   if (!top.String("model", &model))
@@ -212,7 +55,7 @@ DeployConfig ParseDeployConfig(const std::string& text, const std::string& path)
   const toml::table* control = top.Table("control");
   if (!control) throw InputError(path + ": table [control]: expected (it names the policy's joints)");
   {
-    TableReader r(*control, path, "control", &c);
+    TomlTableReader r(*control, path, "control", &c.where);
     if (r.Number("sim_dt", &c.sim_dt)) RequirePositive(r, *control, "sim_dt", c.sim_dt);
     long long decimation = c.decimation;
     if (r.Integer("decimation", &decimation) && decimation < 1)
@@ -238,7 +81,7 @@ DeployConfig ParseDeployConfig(const std::string& text, const std::string& path)
 
   // [pd]
   if (const toml::table* pd = top.Table("pd")) {
-    TableReader r(*pd, path, "pd", &c);
+    TomlTableReader r(*pd, path, "pd", &c.where);
     if (r.String("recipe", &c.pd_recipe) && c.pd_recipe != "armature" && c.pd_recipe != "model")
       r.Fail(*pd->get("recipe"), "recipe", "expected \"armature\" (kp = a w^2, kd = 2 zeta a w) or \"model\" (the model's position actuators), found \"" +
                                                c.pd_recipe + "\"");
@@ -251,7 +94,7 @@ DeployConfig ParseDeployConfig(const std::string& text, const std::string& path)
 
   // [command]
   if (const toml::table* command = top.Table("command")) {
-    TableReader r(*command, path, "command", &c);
+    TomlTableReader r(*command, path, "command", &c.where);
     std::vector<double> v;
     if (r.Numbers("velocity", &v, false)) {
       if (v.size() != 3) r.Fail(*command->get("velocity"), "velocity", "expected 3 numbers [vx, vy, yaw_rate], found " + std::to_string(v.size()));
@@ -269,7 +112,7 @@ DeployConfig ParseDeployConfig(const std::string& text, const std::string& path)
   for (size_t i = 0; i < terms->size(); ++i) {
     const toml::table& t = *terms->get(i)->as_table();
     const std::string prefix = "observation[" + std::to_string(i) + "]";
-    TableReader r(t, path, prefix, &c);
+    TomlTableReader r(t, path, prefix, &c.where);
     ObservationTermConfig term;
     term.where = r.WhereOf(t, "term");
     if (!r.String("term", &term.term)) throw InputError(term.where + ": expected the term's name, e.g. term = \"base_ang_vel\"");
@@ -286,14 +129,14 @@ DeployConfig ParseDeployConfig(const std::string& text, const std::string& path)
   if (c.observation.empty()) top.Fail(*obs, "observation", "expected at least one [[observation]] term");
 
   if (const toml::table* options = top.Table("observation_options")) {
-    TableReader r(*options, path, "observation_options", &c);
+    TomlTableReader r(*options, path, "observation_options", &c.where);
     if (r.Number("clip", &c.observation_clip)) RequirePositive(r, *options, "clip", c.observation_clip);
     r.RejectUnknown({"clip"});
   }
 
   // [episode]
   if (const toml::table* episode = top.Table("episode")) {
-    TableReader r(*episode, path, "episode", &c);
+    TomlTableReader r(*episode, path, "episode", &c.where);
     if (r.Number("seconds", &c.seconds)) RequirePositive(r, *episode, "seconds", c.seconds);
     r.String("keyframe", &c.keyframe);
     if (r.Number("fall_height", &c.fall_height)) RequirePositive(r, *episode, "fall_height", c.fall_height, true);
@@ -303,7 +146,7 @@ DeployConfig ParseDeployConfig(const std::string& text, const std::string& path)
 
   // [policy_state]
   if (const toml::table* policy_table = top.Table("policy_state")) {
-    TableReader r(*policy_table, path, "policy_state", &c);
+    TomlTableReader r(*policy_table, path, "policy_state", &c.where);
     if (const toml::node* shapes = r.Get("shapes")) {
       const auto* a = shapes->as_array();
       if (!a || a->empty()) r.Fail(*shapes, "shapes", "expected an array of shapes, e.g. [[1, 1, 64]] (one per state tensor)");
@@ -373,17 +216,7 @@ DeployPlan PlanDeployment(const DeployConfig& c, RobotModel* model_ptr, bool hav
   plan.stop_on_fall = c.stop_on_fall;
   plan.velocity_command = c.velocity_command;
 
-  // A scene file's flat floor: the simulators add their own ground plane (both engines the
-  // same way), so the file's plane is switched off and its friction kept.
-  for (Geom& g : model.geoms) {
-    if (g.body != 0 || g.type != GeomType::kPlane || !g.collides()) continue;
-    const Vec3 normal = g.quat.normalized() * Vec3::UnitZ();
-    if (std::abs(g.pos.z()) > 1e-9 || normal.z() < 1.0 - 1e-9)
-      ThrowInputError(g.source.file, g.source.line, "geom '" + g.name + "': only a flat floor plane at z = 0 is supported as ground");
-    plan.simulator.ground_friction = g.friction[0];
-    g.contype = 0;
-    g.conaffinity = 0;
-  }
+  AdoptSceneFloor(&model, &plan.simulator);
 
   for (const Joint& j : model.joints)
     if (j.type == JointType::kFree) {

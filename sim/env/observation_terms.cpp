@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "sim/env/tracking_terms.h"
 #include "sim/util/error.h"
 
 namespace rfb::sim {
@@ -25,8 +26,8 @@ void Write3(const Vec3& v, double* out) {
   out[2] = v.z();
 }
 
-int Three(int) { return 3; }
-int Joints(int n) { return n; }
+int Three(int, int) { return 3; }
+int Joints(int n, int) { return n; }
 
 std::vector<ObservationTermDefinition> BuiltInTerms() {
   std::vector<ObservationTermDefinition> terms;
@@ -61,7 +62,7 @@ std::vector<ObservationTermDefinition> BuiltInTerms() {
                      for (Eigen::Index i = 0; i < c.last_action.size(); ++i) out[i] = c.last_action[i];
                    }});
   terms.push_back({"gait_phase", "sin, cos of 2 pi (t mod period) / period", {{"period", 0.8}}, false, false,
-                   [](int) { return 2; },
+                   [](int, int) { return 2; },
                    [](const ObservationContext& c, const TermParameters& p, double* out) {
                      const double period = p.at("period");
                      const double phase = std::fmod(c.time, period) / period;
@@ -80,6 +81,7 @@ std::vector<ObservationTermDefinition> BuiltInTerms() {
                        throw std::invalid_argument("reference_joint_vel: the reference has the wrong joint count");
                      for (Eigen::Index i = 0; i < c.reference->joint_vel.size(); ++i) out[i] = c.reference->joint_vel[i];
                    }});
+  AppendTrackingObservationTerms(&terms);
   return terms;
 }
 
@@ -126,7 +128,7 @@ std::vector<std::string> ObservationTermNames() {
 }
 
 ObservationBuilder::ObservationBuilder(const std::vector<ObservationTermConfig>& terms, int num_joints, bool floating_base,
-                                       bool have_reference, double clip)
+                                       bool have_reference, double clip, int tracked_bodies)
     : clip_(clip) {
   if (!(clip > 0.0)) throw InputError("observation clip must be > 0");
   if (terms.empty()) throw InputError("the observation has no terms");
@@ -141,6 +143,8 @@ ObservationBuilder::ObservationBuilder(const std::vector<ObservationTermConfig>&
       Fail(config.where, "observation term '" + d->name + "' needs a floating base (a free joint); the model has none");
     if (d->needs_reference && !have_reference)
       Fail(config.where, "observation term '" + d->name + "' needs a reference motion, and this run has none");
+    if (d->needs_tracking && tracked_bodies <= 0)
+      Fail(config.where, "observation term '" + d->name + "' is a tracking-environment term (rfb track); this run has no tracking frame");
     Term t;
     t.definition = d;
     t.parameters = d->parameters;
@@ -156,7 +160,7 @@ ObservationBuilder::ObservationBuilder(const std::vector<ObservationTermConfig>&
     }
     if (t.parameters.count("period") && !(t.parameters["period"] > 0.0))
       Fail(config.where, "observation term '" + d->name + "': period must be > 0");
-    const int n = d->size(num_joints);
+    const int n = d->size(num_joints, tracked_bodies);
     if (config.scale.size() == 1) {
       t.scale = VecX::Constant(n, config.scale[0]);
     } else if (static_cast<int>(config.scale.size()) == n) {

@@ -17,7 +17,9 @@
 //   reference_joint_pos n   a reference motion's joint angles at this step (trackers)
 //   reference_joint_vel n   a reference motion's joint velocities at this step (trackers)
 // Reference terms need an ObservationContext::reference; a runner without one rejects them
-// when the observation is built. New terms register with RegisterObservationTerm.
+// when the observation is built. The tracking environment's terms (reference anchor and body
+// poses, sim/env/tracking_terms.h) need ObservationContext::tracking. New terms register with
+// RegisterObservationTerm.
 #pragma once
 
 #include <functional>
@@ -30,6 +32,8 @@
 #include "sim/model/robot_model.h"
 
 namespace rfb::sim {
+
+struct TrackingFrame;  // sim/env/tracking_terms.h
 
 // A reference motion's values at one control step, in the policy's joint order.
 struct ReferenceFrame {
@@ -48,6 +52,7 @@ struct ObservationContext {
   VecX last_action;                    // policy order
   Vec3 velocity_command = Vec3::Zero();
   const ReferenceFrame* reference = nullptr;
+  const TrackingFrame* tracking = nullptr;  // the tracking environment's frame (null elsewhere)
 };
 
 // The root body's orientation (identity for a fixed base).
@@ -62,9 +67,11 @@ struct ObservationTermDefinition {
   TermParameters parameters;           // the parameters it accepts, with their defaults
   bool needs_floating_base = false;
   bool needs_reference = false;
-  std::function<int(int num_joints)> size;
-  // Writes size(num_joints) values into out.
+  // Its size for the policy's joint count and the tracking environment's tracked-body count.
+  std::function<int(int num_joints, int num_bodies)> size;
+  // Writes size(...) values into out.
   std::function<void(const ObservationContext&, const TermParameters&, double* out)> compute;
+  bool needs_tracking = false;         // reads ObservationContext::tracking
 };
 
 // Adds (or replaces) a term in the process-wide registry.
@@ -92,10 +99,10 @@ class ObservationBuilder {
  public:
   ObservationBuilder() = default;
   // Throws InputError (at the term's `where`) for an unknown term or parameter, a scale of the
-  // wrong length, a floating-base term on a fixed-base model, or a reference term when
-  // `have_reference` is false.
+  // wrong length, a floating-base term on a fixed-base model, a reference term when
+  // `have_reference` is false, or a tracking term when `tracked_bodies` is 0 (no tracking frame).
   ObservationBuilder(const std::vector<ObservationTermConfig>& terms, int num_joints, bool floating_base,
-                     bool have_reference, double clip = std::numeric_limits<double>::infinity());
+                     bool have_reference, double clip = std::numeric_limits<double>::infinity(), int tracked_bodies = 0);
 
   int size() const { return size_; }
   const std::vector<ObservationSlice>& layout() const { return layout_; }

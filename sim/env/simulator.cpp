@@ -1,5 +1,7 @@
 #include "sim/env/simulator.h"
 
+#include <cmath>
+
 #include "sim/bullet/bullet_simulator.h"
 #include "sim/util/error.h"
 #ifdef RFB_WITH_MUJOCO
@@ -41,6 +43,18 @@ bool EngineAvailable(Engine engine) {
 #endif
   }
   return false;
+}
+
+void AdoptSceneFloor(RobotModel* model, SimulatorOptions* options) {
+  for (Geom& g : model->geoms) {
+    if (g.body != 0 || g.type != GeomType::kPlane || !g.collides()) continue;
+    const Vec3 normal = g.quat.normalized() * Vec3::UnitZ();
+    if (std::abs(g.pos.z()) > 1e-9 || normal.z() < 1.0 - 1e-9)
+      ThrowInputError(g.source.file, g.source.line, "geom '" + g.name + "': only a flat floor plane at z = 0 is supported as ground");
+    options->ground_friction = g.friction[0];
+    g.contype = 0;
+    g.conaffinity = 0;
+  }
 }
 
 std::unique_ptr<Simulator> MakeSimulator(Engine engine, const RobotModel& model, const SimulatorOptions& options) {

@@ -92,6 +92,11 @@ class Simulator {
 // Builds a simulator of the given engine. Throws InputError for models the engine cannot build.
 std::unique_ptr<Simulator> MakeSimulator(Engine engine, const RobotModel& model, const SimulatorOptions& options);
 
+// A scene file's flat floor (a plane geom of the world body at z = 0): both engines add their
+// own ground plane, the same way, so the file's plane is switched off and its friction goes to
+// options->ground_friction. Throws InputError for a floor plane that is not flat at z = 0.
+void AdoptSceneFloor(RobotModel* model, SimulatorOptions* options);
+
 // Whether this build has the engine's backend (MakeSimulator throws InputError for one it lacks).
 bool EngineAvailable(Engine engine);
 

@@ -1,0 +1,78 @@
+#include "sim/env/start_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rfb::sim {
+
+StartSampler::StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio)
+    : durations_(durations), bin_seconds_(bin_seconds), alpha_(alpha), uniform_ratio_(uniform_ratio) {
+  if (durations.empty()) throw std::invalid_argument("StartSampler: no clips");
+  if (!(bin_seconds > 0.0) || !(alpha > 0.0 && alpha <= 1.0) || !(uniform_ratio >= 0.0))
+    throw std::invalid_argument("StartSampler: bin_seconds > 0, 0 < alpha <= 1, uniform_ratio >= 0 expected");
+  int bins = 0;
+  for (double d : durations) {
+    if (!(d >= 0.0)) throw std::invalid_argument("StartSampler: a clip has a negative duration");
+    first_bin_.push_back(bins);
+    bins += std::max(1, static_cast<int>(std::ceil(d / bin_seconds - 1e-9)));
+  }
+  first_bin_.push_back(bins);
+  level_.assign(bins, 0.0);
+  pending_.assign(bins, 0.0);
+}
+
+int StartSampler::BinOf(int clip, double time) const {
+  const int n = first_bin_[clip + 1] - first_bin_[clip];
+  const int k = std::clamp(static_cast<int>(std::floor(time / bin_seconds_)), 0, n - 1);
+  return first_bin_[clip] + k;
+}
+
+void StartSampler::RecordFailure(int clip, double time) { pending_[BinOf(clip, time)] += 1.0; }
+
+void StartSampler::EndStep() {
+  for (size_t b = 0; b < level_.size(); ++b) {
+    level_[b] = alpha_ * pending_[b] + (1.0 - alpha_) * level_[b];
+    pending_[b] = 0.0;
+  }
+}
+
+std::vector<double> StartSampler::Probabilities() const {
+  std::vector<double> p(level_.size());
+  const double floor = uniform_ratio_ / static_cast<double>(level_.size());
+  double sum = 0.0;
+  for (size_t b = 0; b < p.size(); ++b) sum += (p[b] = level_[b] + floor);
+  if (!(sum > 0.0)) {  // uniform_ratio 0 and no failure yet: uniform
+    std::fill(p.begin(), p.end(), 1.0 / static_cast<double>(p.size()));
+    return p;
+  }
+  for (double& x : p) x /= sum;
+  return p;
+}
+
+StartSampler::Start StartSampler::Draw(SplitMix64Stream& rng) const {
+  const std::vector<double> p = Probabilities();
+  const double u = rng.Uniform();
+  double cumulative = 0.0;
+  int bin = static_cast<int>(p.size()) - 1;
+  for (size_t b = 0; b < p.size(); ++b) {
+    cumulative += p[b];
+    if (u < cumulative) {
+      bin = static_cast<int>(b);
+      break;
+    }
+  }
+  const int clip = static_cast<int>(std::upper_bound(first_bin_.begin(), first_bin_.end(), bin) - first_bin_.begin()) - 1;
+  const double begin = (bin - first_bin_[clip]) * bin_seconds_;
+  const double end = std::min(durations_[clip], begin + bin_seconds_);
+  return {clip, begin + (end - begin) * rng.Uniform()};
+}
+
+std::vector<double> StartSampler::ClipFailureLevels() const {
+  std::vector<double> levels(durations_.size(), 0.0);
+  for (size_t c = 0; c < durations_.size(); ++c)
+    for (int b = first_bin_[c]; b < first_bin_[c + 1]; ++b) levels[c] += level_[b];
+  return levels;
+}
+
+}  // namespace rfb::sim

@@ -1,0 +1,46 @@
+// Adaptive start-time sampling over many reference clips (BeyondMimic's rule, REFERENCES.md
+// §4a, extended from one clip to many by putting every clip's bins in one distribution): each
+// clip is cut into bins of `bin_seconds`; a failed episode counts in the bin where it failed;
+// after every environment step each bin's failure level moves as f = alpha * failures_this_step
+// + (1 - alpha) f; a start is drawn with p(bin) proportional to f + uniform_ratio / n_bins, its
+// time uniform inside the bin. Clips with more failures are therefore drawn more often, and no
+// bin is ever starved. Deterministic: the caller passes the random stream.
+#pragma once
+
+#include <vector>
+
+#include "sim/util/random.h"
+
+namespace rfb::sim {
+
+class StartSampler {
+ public:
+  // durations: each clip's length (s, >= 0). Throws std::invalid_argument for bad settings.
+  StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio);
+
+  int bins() const { return static_cast<int>(level_.size()); }
+  // Counts a failure of clip `clip` at time t (s into the clip) for the current step.
+  void RecordFailure(int clip, double time);
+  // Ends an environment step: applies the exponential average to every bin.
+  void EndStep();
+
+  struct Start {
+    int clip = 0;
+    double time = 0.0;  // s
+  };
+  Start Draw(SplitMix64Stream& rng) const;
+
+  // p(bin) of every bin, in clip order (sums to 1).
+  std::vector<double> Probabilities() const;
+  // The failure level per clip (sum over its bins), for logs.
+  std::vector<double> ClipFailureLevels() const;
+  int BinOf(int clip, double time) const;
+
+ private:
+  std::vector<double> durations_;
+  std::vector<int> first_bin_;  // per clip, plus one past the end
+  double bin_seconds_, alpha_, uniform_ratio_;
+  std::vector<double> level_, pending_;
+};
+
+}  // namespace rfb::sim

@@ -1,0 +1,233 @@
+#include "sim/env/tracking_config.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "sim/env/toml_reader.h"
+
+namespace rfb::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+// The tables of an array of tables [[key]] (none when absent).
+std::vector<const toml::table*> TablesOf(TomlTableReader& reader, const std::string& key) {
+  std::vector<const toml::table*> tables;
+  const toml::node* node = reader.Get(key);
+  if (!node) return tables;
+  const auto* array = node->as_array();
+  if (!array || !array->is_array_of_tables())
+    reader.Fail(*node, key, "expected an array of tables [[" + reader.Key(key) + "]], each with term = \"...\"");
+  for (size_t i = 0; i < array->size(); ++i) tables.push_back(array->get(i)->as_table());
+  return tables;
+}
+
+// Reads `term` and, as parameters, every number not in `fixed`; checks the parameters against
+// the definition's when one is given.
+std::string ReadTerm(TomlTableReader& r, const toml::table& t, const std::vector<std::string>& fixed, const TermParameters* accepted,
+                     const std::vector<std::string>& known_terms, bool found, TermParameters* parameters, std::string* where) {
+  *where = r.WhereOf(t, "term");
+  std::string term;
+  if (!r.String("term", &term)) throw InputError(*where + ": expected the term's name, e.g. term = \"" + known_terms.front() + "\"");
+  if (!found) r.Fail(*t.get("term"), "term", "unknown term '" + term + "' (known: " + Joined(known_terms) + ")");
+  for (const auto& [k, v] : t) {
+    const std::string key(k.str());
+    if (key == "term" || std::find(fixed.begin(), fixed.end(), key) != fixed.end()) continue;
+    if (accepted && !accepted->count(key)) {
+      std::vector<std::string> names;
+      for (const auto& [name, value] : *accepted) names.push_back(name);
+      r.Fail(v, key, "term '" + term + "' has no parameter '" + key + "' (it takes: " + (names.empty() ? "none" : Joined(names)) + ")");
+    }
+    (*parameters)[key] = r.NumberOf(v, key);
+    r.Get(key);
+  }
+  return term;
+}
+
+void ReadObservationGroup(TomlTableReader& group_reader, const std::string& file, const std::string& group, bool allow_noise,
+                          ObservationGroupConfig* out, std::map<std::string, std::string>* where) {
+  const std::vector<const toml::table*> tables = TablesOf(group_reader, group);
+  for (size_t i = 0; i < tables.size(); ++i) {
+    const toml::table& t = *tables[i];
+    TomlTableReader r(t, file, "observation." + group + "[" + std::to_string(i) + "]", where);
+    ObservationTermConfig term;
+    term.where = r.WhereOf(t, "term");
+    if (!r.String("term", &term.term)) throw InputError(term.where + ": expected the term's name, e.g. term = \"joint_pos_rel\"");
+    r.Numbers("scale", &term.scale, true);
+    double noise = 0.0;
+    if (allow_noise) {
+      r.Positive("noise", &noise, true);
+    } else if (t.get("noise")) {
+      r.Fail(*t.get("noise"), "noise", "the critic sees the true state: noise is for the policy group only");
+    }
+    for (const auto& [k, v] : t) {
+      const std::string key(k.str());
+      if (key == "term" || key == "scale" || key == "noise") continue;
+      term.parameters[key] = r.NumberOf(v, key);
+      r.Get(key);
+    }
+    out->terms.push_back(std::move(term));
+    out->noise.push_back(noise);
+  }
+}
+
+}  // namespace
+
+TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path, const std::vector<std::string>& other_tables) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
+  }
+  TrackingEnvConfig c;
+  c.file = path;
+  TomlTableReader top(root, path, "", &c.where);
+  std::string model;
+  if (!top.String("model", &model))
+    throw InputError(path + ": key 'model': expected the robot model file (MJCF), e.g. model = \"../robots/g1/g1_29dof.xml\"");
+  c.model_file = fs::path(model).is_absolute() ? model : (fs::path(path).parent_path() / model).lexically_normal().string();
+
+  if (const toml::table* env = top.Table("env")) {
+    TomlTableReader r(*env, path, "env", &c.where);
+    r.Positive("sim_dt", &c.sim_dt);
+    long long decimation = c.decimation;
+    if (r.Integer("decimation", &decimation) && decimation < 1)
+      r.Fail(*env->get("decimation"), "decimation", "expected an integer >= 1, found " + std::to_string(decimation));
+    c.decimation = static_cast<int>(decimation);
+    r.Positive("episode_seconds", &c.episode_seconds);
+    r.String("anchor_body", &c.anchor_body);
+    if (r.Positive("soft_limit_factor", &c.soft_limit_factor) && c.soft_limit_factor > 1.0)
+      r.Fail(*env->get("soft_limit_factor"), "soft_limit_factor", "expected a number in (0, 1]");
+    r.RejectUnknown({"sim_dt", "decimation", "episode_seconds", "anchor_body", "soft_limit_factor"});
+  }
+  const toml::table* bodies = top.Table("bodies");
+  if (!bodies) throw InputError(path + ": table [bodies]: expected (tracked = [...] names the bodies the rewards compare)");
+  {
+    TomlTableReader r(*bodies, path, "bodies", &c.where);
+    if (!r.Strings("tracked", &c.tracked_bodies)) throw InputError(path + ": key 'bodies.tracked': expected an array of body names");
+    r.Strings("end_effectors", &c.end_effectors);
+    r.Strings("allowed_contacts", &c.allowed_contacts);
+    r.RejectUnknown({"tracked", "end_effectors", "allowed_contacts"});
+  }
+  if (const toml::table* action = top.Table("action")) {
+    TomlTableReader r(*action, path, "action", &c.where);
+    if (r.String("offset", &c.action_offset) && c.action_offset != "reference" && c.action_offset != "default")
+      r.Fail(*action->get("offset"), "offset", "expected \"reference\" (target = reference + scale a) or \"default\" (default pose + scale a)");
+    r.Positive("scale_factor", &c.action_scale_factor);
+    r.Positive("clip", &c.action_clip);
+    r.RejectUnknown({"offset", "scale_factor", "clip"});
+  }
+  if (const toml::table* pd = top.Table("pd")) {
+    TomlTableReader r(*pd, path, "pd", &c.where);
+    r.Positive("natural_frequency_hz", &c.natural_frequency_hz);
+    r.Positive("damping_ratio", &c.damping_ratio, true);
+    r.RejectUnknown({"natural_frequency_hz", "damping_ratio"});
+  }
+  if (const toml::table* sampling = top.Table("sampling")) {
+    TomlTableReader r(*sampling, path, "sampling", &c.where);
+    r.Positive("bin_seconds", &c.bin_seconds);
+    if (r.Positive("alpha", &c.sampling_alpha) && c.sampling_alpha > 1.0)
+      r.Fail(*sampling->get("alpha"), "alpha", "expected a number in (0, 1]");
+    r.Positive("uniform_ratio", &c.sampling_uniform_ratio, true);
+    r.RejectUnknown({"bin_seconds", "alpha", "uniform_ratio"});
+  }
+
+  const toml::table* observation = top.Table("observation");
+  if (!observation) throw InputError(path + ": key 'observation': expected [[observation.policy]] and [[observation.critic]] terms");
+  {
+    TomlTableReader r(*observation, path, "observation", &c.where);
+    ReadObservationGroup(r, path, "policy", true, &c.policy_observation, &c.where);
+    ReadObservationGroup(r, path, "critic", false, &c.critic_observation, &c.where);
+    r.RejectUnknown({"policy", "critic"});
+    if (c.policy_observation.terms.empty()) throw InputError(path + ": key 'observation.policy': expected at least one term");
+    if (c.critic_observation.terms.empty()) throw InputError(path + ": key 'observation.critic': expected at least one term");
+  }
+  if (const toml::table* options = top.Table("observation_options")) {
+    TomlTableReader r(*options, path, "observation_options", &c.where);
+    r.Positive("clip", &c.observation_clip);
+    r.RejectUnknown({"clip"});
+  }
+
+  const std::vector<const toml::table*> rewards = TablesOf(top, "reward");
+  for (size_t i = 0; i < rewards.size(); ++i) {
+    TomlTableReader r(*rewards[i], path, "reward[" + std::to_string(i) + "]", &c.where);
+    RewardTermConfig term;
+    std::string name;
+    r.String("term", &name);
+    const RewardTermDefinition* d = FindRewardTerm(name);
+    term.term = ReadTerm(r, *rewards[i], {"weight"}, d ? &d->parameters : nullptr, RewardTermNames(), d != nullptr, &term.parameters, &term.where);
+    if (!r.Number("weight", &term.weight)) throw InputError(term.where + ": expected weight = <number> for reward '" + term.term + "'");
+    c.rewards.push_back(std::move(term));
+  }
+  if (c.rewards.empty()) throw InputError(path + ": key 'reward': expected at least one [[reward]] term");
+
+  const std::vector<const toml::table*> terminations = TablesOf(top, "termination");
+  for (size_t i = 0; i < terminations.size(); ++i) {
+    TomlTableReader r(*terminations[i], path, "termination[" + std::to_string(i) + "]", &c.where);
+    TerminationTermConfig term;
+    std::string name;
+    r.String("term", &name);
+    const TerminationTermDefinition* d = FindTerminationTerm(name);
+    term.term = ReadTerm(r, *terminations[i], {}, d ? &d->parameters : nullptr, TerminationTermNames(), d != nullptr, &term.parameters, &term.where);
+    c.terminations.push_back(std::move(term));
+  }
+
+  const std::vector<const toml::table*> events = TablesOf(top, "event");
+  for (size_t i = 0; i < events.size(); ++i) {
+    const toml::table& t = *events[i];
+    TomlTableReader r(t, path, "event[" + std::to_string(i) + "]", &c.where);
+    EventTermConfig term;
+    std::string name, mode;
+    r.String("term", &name);
+    const EventTermDefinition* d = FindEventTerm(name);
+    term.term = ReadTerm(r, t, {"mode", "interval_s"}, d ? &d->parameters : nullptr, EventTermNames(), d != nullptr, &term.parameters, &term.where);
+    if (!r.String("mode", &mode)) throw InputError(term.where + ": expected mode = \"startup\", \"reset\" or \"interval\"");
+    bool allowed = false;
+    std::vector<std::string> modes;
+    for (EventMode m : d->modes) {
+      modes.push_back(ToString(m));
+      if (mode == ToString(m)) {
+        term.mode = m;
+        allowed = true;
+      }
+    }
+    if (!allowed) r.Fail(*t.get("mode"), "mode", "event '" + term.term + "' runs in mode " + Joined(modes) + ", not \"" + mode + "\"");
+    std::vector<double> interval;
+    if (r.Numbers("interval_s", &interval, false)) {
+      if (term.mode != EventMode::kInterval) r.Fail(*t.get("interval_s"), "interval_s", "only interval events take interval_s");
+      if (interval.size() != 2 || !(interval[0] > 0.0) || interval[1] < interval[0])
+        r.Fail(*t.get("interval_s"), "interval_s", "expected [min, max] seconds with 0 < min <= max");
+      term.interval_min_s = interval[0];
+      term.interval_max_s = interval[1];
+    }
+    c.events.push_back(std::move(term));
+  }
+
+  std::vector<std::string> known = {"model", "env", "bodies", "action", "pd", "sampling", "observation", "observation_options",
+                                    "reward", "termination", "event"};
+  for (const std::string& other : other_tables) {
+    known.push_back(other);
+    top.Get(other);
+  }
+  top.RejectUnknown(known);
+  return c;
+}
+
+TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot read the tracking config");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseTrackingEnvConfig(text.str(), path, other_tables);
+}
+
+}  // namespace rfb::sim

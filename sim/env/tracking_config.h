@@ -1,0 +1,88 @@
+// The tracking environment's TOML config: which terms make the observations, rewards,
+// terminations and events, with their weights and parameters (sim/env/tracking_terms.h), and
+// the control settings. A training config (`rfb track train`) is this file plus the tables its
+// trainer owns ([ppo], [references]), which the parser is told to leave alone. Paths are
+// relative to the file.
+//
+//   model = "../robots/g1/g1_29dof.xml"
+//   [env]      sim_dt 0.005, decimation 4, episode_seconds 10, anchor_body "torso_link",
+//              soft_limit_factor 0.9 (soft limits: the middle 90% of each joint's range)
+//   [bodies]   tracked = [14 body names], end_effectors = [...], allowed_contacts = [...]
+//   [action]   offset = "reference" (target = reference + scale a) | "default" (default pose +
+//              scale a); scale_factor 0.25 (scale = factor * effort limit / kp); clip (none)
+//   [pd]       natural_frequency_hz 10, damping_ratio 2 (the armature recipe, REFERENCES.md §4)
+//   [sampling] bin_seconds 1, alpha 0.001, uniform_ratio 0.1 (adaptive start sampling)
+//   [[observation.policy]] / [[observation.critic]]  term, scale, noise (uniform +-, policy
+//              only), and the term's parameters
+//   [observation_options] clip
+//   [[reward]]       term, weight, parameters
+//   [[termination]]  term, parameters
+//   [[event]]        term, mode ("startup" | "reset" | "interval"), interval_s = [min, max]
+//                    (interval events), parameters
+// Every error is an InputError "file:LINE: key '...': expected ...".
+#pragma once
+
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sim/env/observation_terms.h"
+#include "sim/env/tracking_terms.h"
+
+namespace rfb::sim {
+
+struct RewardTermConfig {
+  std::string term;
+  double weight = 1.0;
+  TermParameters parameters;
+  std::string where;
+};
+
+struct TerminationTermConfig {
+  std::string term;
+  TermParameters parameters;
+  std::string where;
+};
+
+struct EventTermConfig {
+  std::string term;
+  EventMode mode = EventMode::kReset;
+  double interval_min_s = 1.0, interval_max_s = 3.0;  // interval events
+  TermParameters parameters;
+  std::string where;
+};
+
+struct ObservationGroupConfig {
+  std::vector<ObservationTermConfig> terms;
+  std::vector<double> noise;           // per term: uniform noise +-noise after scaling (0: none)
+};
+
+struct TrackingEnvConfig {
+  std::string file;
+  std::string model_file;              // resolved against the file's folder
+  double sim_dt = 0.005;
+  int decimation = 4;
+  double episode_seconds = 10.0;
+  std::string anchor_body = "torso_link";
+  double soft_limit_factor = 0.9;
+  std::vector<std::string> tracked_bodies, end_effectors, allowed_contacts;
+  std::string action_offset = "reference";  // "reference" | "default"
+  double action_scale_factor = 0.25;
+  double action_clip = std::numeric_limits<double>::infinity();
+  double natural_frequency_hz = 10.0, damping_ratio = 2.0;
+  double bin_seconds = 1.0, sampling_alpha = 0.001, sampling_uniform_ratio = 0.1;
+  ObservationGroupConfig policy_observation, critic_observation;
+  double observation_clip = std::numeric_limits<double>::infinity();
+  std::vector<RewardTermConfig> rewards;
+  std::vector<TerminationTermConfig> terminations;
+  std::vector<EventTermConfig> events;
+  std::map<std::string, std::string> where;  // "file:line" of each key read
+};
+
+// `other_tables`: top-level keys that belong to the caller (not read, not rejected).
+TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path,
+                                         const std::vector<std::string>& other_tables = {});
+TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables = {});
+
+}  // namespace rfb::sim

@@ -1,0 +1,311 @@
+// The tracking environment (sim/env/tracking_env.h) on the project G1: its config, references
+// made by forward kinematics, the adaptive start sampler, the terms, and the episode loop's
+// behaviour (reference-state starts, failures, determinism over seeds and thread counts).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "sim/env/reference_clip.h"
+#include "sim/env/start_sampler.h"
+#include "sim/env/tracking_config.h"
+#include "sim/env/tracking_env.h"
+#include "sim/env/tracking_terms.h"
+#include "sim/mjcf/mjcf_importer.h"
+#include "sim/util/error.h"
+#include "tests/test_support.h"
+
+namespace rfb::sim {
+namespace {
+
+const RobotModel& ProjectG1() {
+  static const RobotModel model = LoadMjcf(test::SourcePath("data/robots/g1/g1_29dof.xml"));
+  return model;
+}
+
+std::string ConfigPath() { return test::SourcePath("data/tracker/g1_tracking.toml"); }
+
+VecX Standing() {
+  for (const Keyframe& k : ProjectG1().keyframes)
+    if (k.name == "stand") return k.qpos;
+  ADD_FAILURE() << "no stand keyframe";
+  return ProjectG1().ReferenceQpos();
+}
+
+// `seconds` of the standing pose at 50 fps, the pelvis moving forward at `speed` m/s.
+ReferenceClip StandingClip(double seconds, double speed = 0.0) {
+  const int T = static_cast<int>(std::lround(seconds * 50.0)) + 1;
+  const VecX q = Standing();
+  RowMatrix qpos(T, q.size());
+  for (int t = 0; t < T; ++t) {
+    qpos.row(t) = q.transpose();
+    qpos(t, 0) += speed * t / 50.0;
+  }
+  ReferenceClip clip = ReferenceClipFromQpos(ProjectG1(), qpos, 50.0, "stand");
+  clip.source = "stand.npz";
+  return clip;
+}
+
+// A small arm wave: the left shoulder pitch swings 0.5 rad at 0.5 Hz.
+ReferenceClip WaveClip(double seconds) {
+  const int T = static_cast<int>(std::lround(seconds * 50.0)) + 1;
+  const VecX q = Standing();
+  const int shoulder = ProjectG1().joints[ProjectG1().FindJoint("left_shoulder_pitch_joint")].qpos_address;
+  RowMatrix qpos(T, q.size());
+  for (int t = 0; t < T; ++t) {
+    qpos.row(t) = q.transpose();
+    qpos(t, shoulder) += 0.5 * std::sin(2.0 * std::numbers::pi * 0.5 * t / 50.0);
+  }
+  ReferenceClip clip = ReferenceClipFromQpos(ProjectG1(), qpos, 50.0, "wave");
+  clip.source = "wave.npz";
+  return clip;
+}
+
+std::string ConfigText() {
+  return "model = \"" + test::SourcePath("data/robots/g1/g1_29dof.xml") + "\"\n" + R"(
+[bodies]
+tracked = ["pelvis", "torso_link", "left_ankle_roll_link", "right_ankle_roll_link"]
+end_effectors = ["left_ankle_roll_link", "right_ankle_roll_link"]
+[[observation.policy]]
+term = "reference_anchor_pos_b"
+[[observation.critic]]
+term = "body_pos_b"
+[[reward]]
+term = "body_pos"
+weight = 1.0
+)";
+}
+
+TEST(TrackingConfig, TheCommittedConfigParses) {
+  const TrackingEnvConfig c = LoadTrackingEnvConfig(ConfigPath());
+  EXPECT_EQ(c.tracked_bodies.size(), 14u);
+  EXPECT_EQ(c.decimation, 4);
+  EXPECT_EQ(c.rewards.size(), 9u);
+  EXPECT_EQ(c.terminations.size(), 3u);
+  EXPECT_EQ(c.events.size(), 5u);
+  EXPECT_EQ(c.policy_observation.terms.size(), 9u);
+  EXPECT_DOUBLE_EQ(c.policy_observation.noise[2], 0.25);
+  EXPECT_EQ(c.events[1].mode, EventMode::kInterval);
+  EXPECT_DOUBLE_EQ(c.events[1].interval_max_s, 3.0);
+}
+
+void ExpectConfigError(const std::string& extra, const std::string& message) {
+  try {
+    ParseTrackingEnvConfig(ConfigText() + extra, "bad.toml");
+    ADD_FAILURE() << "accepted: " << extra;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrackingConfig, BadEntriesNameTheLineAndWhatWasExpected) {
+  ExpectConfigError("[[reward]]\nterm = \"body_poz\"\nweight = 1\n", "bad.toml:14: key 'reward[1].term': unknown term 'body_poz'");
+  ExpectConfigError("[[reward]]\nterm = \"body_pos\"\nsigmaa = 1\nweight = 1\n", "has no parameter 'sigmaa' (it takes: sigma)");
+  ExpectConfigError("[[reward]]\nterm = \"alive\"\n", "expected weight = <number> for reward 'alive'");
+  ExpectConfigError("[[event]]\nterm = \"push\"\nmode = \"startup\"\n", "event 'push' runs in mode interval, reset, not \"startup\"");
+  ExpectConfigError("[[event]]\nterm = \"push\"\nmode = \"interval\"\ninterval_s = [3, 1]\n", "expected [min, max] seconds");
+  ExpectConfigError("[ppo]\nlr = 1\n", "key 'ppo': unknown key");
+  ExpectConfigError("[env]\ndecimation = 0\n", "key 'env.decimation': expected an integer >= 1");
+  EXPECT_NO_THROW(ParseTrackingEnvConfig(ConfigText() + "[ppo]\nlr = 1\n", "ok.toml", {"ppo"}));
+}
+
+TEST(ReferenceClip, ForwardKinematicsAndDifferencesGiveBodyPosesAndVelocities) {
+  const ReferenceClip clip = StandingClip(1.0, 0.4);
+  ValidateReferenceClip(clip);
+  ASSERT_EQ(clip.joint_names.size(), 29u);
+  ASSERT_EQ(clip.body_names.size(), ProjectG1().bodies.size() - 1);
+  const int pelvis = clip.FindBody("pelvis");
+  const int torso = clip.FindBody("torso_link");
+  EXPECT_NEAR(clip.body_pos_w(10, 3 * pelvis) - clip.body_pos_w(0, 3 * pelvis), 0.4 * 10 / 50.0, 1e-12);
+  EXPECT_NEAR(clip.body_lin_vel_w(10, 3 * torso), 0.4, 1e-9);  // every body moves with the pelvis
+  EXPECT_NEAR(clip.body_ang_vel_w.cwiseAbs().maxCoeff(), 0.0, 1e-9);
+  EXPECT_NEAR(clip.joint_vel.cwiseAbs().maxCoeff(), 0.0, 1e-12);
+
+  const ReferenceClip wave = WaveClip(2.0);
+  const int shoulder = wave.FindJoint("left_shoulder_pitch_joint");
+  const double expected = 0.5 * 2.0 * std::numbers::pi * 0.5;  // peak joint speed at t = 0
+  EXPECT_NEAR(wave.joint_vel(1, shoulder), expected, 0.01 * expected);
+  // The upper arm turns about the shoulder pitch axis at the joint speed.
+  const int arm = wave.FindBody("left_shoulder_roll_link");
+  EXPECT_NEAR(wave.body_ang_vel_w.row(1).segment<3>(3 * arm).norm(), std::abs(wave.joint_vel(1, shoulder)), 1e-3);
+  const JointSpeedPeak peak = PeakJointSpeed(wave);
+  EXPECT_EQ(peak.joint, shoulder);
+  EXPECT_NEAR(peak.speed, expected, 0.01 * expected);
+}
+
+TEST(ReferenceClip, SamplingInterpolatesBetweenFrames) {
+  const ReferenceClip clip = StandingClip(1.0, 0.5);
+  ReferenceSample s;
+  SampleReferenceClip(clip, 0.51 / 50.0 * 50.0 / 50.0, {0}, &s);  // between frames 0 and 1 (t = 0.0102 s)
+  EXPECT_NEAR(s.body_pos[0].x() - clip.body_pos_w(0, 0), 0.5 * 0.0102, 1e-12);
+  SampleReferenceClip(clip, 5.0, {0}, &s);  // clamped to the end
+  EXPECT_DOUBLE_EQ(s.body_pos[0].x(), clip.body_pos_w(clip.frames() - 1, 0));
+  EXPECT_NEAR(s.body_quat[0].norm(), 1.0, 1e-12);
+}
+
+TEST(StartSampler, FailuresDrawStartsTowardsTheirBins) {
+  StartSampler sampler({2.5, 1.0}, 1.0, 0.5, 0.1);
+  ASSERT_EQ(sampler.bins(), 4);  // 3 bins for 2.5 s, 1 for 1 s
+  for (double p : sampler.Probabilities()) EXPECT_DOUBLE_EQ(p, 0.25);
+  sampler.RecordFailure(0, 1.5);
+  sampler.EndStep();
+  const std::vector<double> p = sampler.Probabilities();
+  // level 0.5 in bin 1, floor 0.1 / 4 everywhere: p = (0.025, 0.525, 0.025, 0.025) / 0.6
+  EXPECT_NEAR(p[1], 0.525 / 0.6, 1e-12);
+  EXPECT_NEAR(p[3], 0.025 / 0.6, 1e-12);
+  SplitMix64Stream rng(3);
+  int in_bin = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const StartSampler::Start s = sampler.Draw(rng);
+    ASSERT_GE(s.time, 0.0);
+    ASSERT_LE(s.time, s.clip == 0 ? 2.5 : 1.0);
+    if (s.clip == 0 && s.time >= 1.0 && s.time < 2.0) ++in_bin;
+  }
+  EXPECT_NEAR(in_bin / 2000.0, 0.525 / 0.6, 0.03);
+  sampler.EndStep();  // no failure in this step: the level halves
+  EXPECT_NEAR(sampler.ClipFailureLevels()[0], 0.25, 1e-12);
+}
+
+TEST(TrackingTerms, ReanchoringMovesTheReferenceOntoTheRobotAnchor) {
+  TrackingFrame f;
+  f.anchor = 0;
+  const Quat robot(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
+  f.robot_pos = {Vec3(1.0, 2.0, 0.7), Vec3(1.0, 2.0, 0.1)};
+  f.robot_quat = {robot, robot};
+  f.ref_pos = {Vec3(0.0, 0.0, 0.8), Vec3(0.3, 0.0, 0.1)};
+  f.ref_quat = {Quat::Identity(), Quat::Identity()};
+  ReanchorReference(&f);
+  EXPECT_TRUE(f.ref_pos_anchored[0].isApprox(Vec3(1.0, 2.0, 0.8)));  // robot xy, reference height
+  EXPECT_TRUE(f.ref_pos_anchored[1].isApprox(Vec3(1.0 + 0.3 * std::cos(0.5), 2.0 + 0.3 * std::sin(0.5), 0.1)));
+  EXPECT_NEAR(OrientationError(f.ref_quat_anchored[1], robot), 0.0, 1e-9);
+  EXPECT_NEAR(OrientationError(Quat::Identity(), robot), 0.5, 1e-12);
+}
+
+TrackingEnvConfig QuietConfig() {
+  TrackingEnvConfig c = LoadTrackingEnvConfig(ConfigPath());
+  return c;
+}
+
+TEST(TrackingEnv, StartsOnTheReferenceAndScoresFullRewardThere) {
+  TrackingEnvOptions o;
+  o.num_envs = 2;
+  o.randomize = false;
+  TrackingEnvConfig c = QuietConfig();
+  c.events.clear();  // no start noise
+  TrackingEnv env(c, ProjectG1(), {StandingClip(3.0)}, o);
+  EXPECT_EQ(env.action_size(), 29);
+  EXPECT_EQ(env.policy_observation_size(), 29 * 5 + 3 + 6 + 3 + 3);
+  EXPECT_EQ(env.critic_observation_size(), env.policy_observation_size() + 14 * 9);
+  TrackingStep step;
+  env.Reset(&step);
+  ASSERT_EQ(step.policy_observation.rows(), 2);
+  // reference_anchor_pos_b and reference_anchor_ori_b: zero offset, identity rotation.
+  const auto anchor = step.policy_observation.row(0).segment(58, 9);
+  EXPECT_NEAR(anchor.head(3).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(anchor[3] - 1.0, 0.0, 1e-9);  // R(0,0)
+  EXPECT_NEAR(anchor[6] - 1.0, 0.0, 1e-9);  // R(1,1)
+  env.Step(RowMatrix::Zero(2, 29), &step);
+  // One step from the reference: the pose rewards are near their maximum of weight * dt.
+  const double dt = env.control_dt();
+  EXPECT_GT(step.reward_terms(0, 2), 0.95 * dt);  // body_pos
+  EXPECT_GT(step.reward_terms(0, 0), 0.45 * dt);  // anchor_pos, weight 0.5
+  EXPECT_LE(step.reward_terms(0, 6), 0.0);        // action rate penalty
+  EXPECT_FALSE(step.terminated[0]);
+}
+
+TEST(TrackingEnv, ZeroActionsOnTheTrackingGainsFallAndTheFailureIsSampledMore) {
+  TrackingEnvOptions o;
+  o.num_envs = 4;
+  o.threads = 2;
+  TrackingEnv env(QuietConfig(), ProjectG1(), {StandingClip(8.0)}, o);
+  TrackingStep step;
+  env.Reset(&step);
+  int failures = 0, steps = 0;
+  std::string reason;
+  while (failures == 0 && steps < 400) {
+    env.Step(RowMatrix::Zero(4, 29), &step);
+    ++steps;
+    for (const EpisodeEnd& e : step.episodes)
+      if (e.failed) {
+        ++failures;
+        reason = e.reason;
+        EXPECT_GT(e.steps, 5);
+      }
+  }
+  // Tracking gains (~28 N m/rad at the ankles) cannot hold the pose without a balancing policy
+  // (REFERENCES.md §12), so a world falls and a height or orientation termination ends it.
+  ASSERT_GT(failures, 0) << "no world fell in " << steps << " steps";
+  EXPECT_TRUE(reason == "anchor_height" || reason == "anchor_orientation" || reason == "end_effector_height") << reason;
+  double level = 0.0;
+  for (double l : env.sampler().ClipFailureLevels()) level += l;
+  EXPECT_GT(level, 0.0);
+}
+
+RowMatrix Actions(int n, int step) {
+  RowMatrix a(n, 29);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < 29; ++j) a(i, j) = 0.3 * std::sin(0.1 * step + 0.7 * j + i);
+  return a;
+}
+
+RowMatrix Rollout(int threads, std::uint64_t seed, VecX* rewards) {
+  TrackingEnvOptions o;
+  o.num_envs = 3;
+  o.threads = threads;
+  o.seed = seed;
+  TrackingEnv env(QuietConfig(), ProjectG1(), {StandingClip(2.0), WaveClip(2.0)}, o);
+  TrackingStep step;
+  env.Reset(&step);
+  *rewards = VecX::Zero(3);
+  for (int k = 0; k < 60; ++k) {
+    env.Step(Actions(3, k), &step);
+    *rewards += step.reward;
+  }
+  return step.policy_observation;
+}
+
+TEST(TrackingEnv, SameSeedSameResultsWhateverTheThreadCount) {
+  VecX r1, r2, r3;
+  const RowMatrix a = Rollout(1, 7, &r1);
+  const RowMatrix b = Rollout(2, 7, &r2);
+  const RowMatrix c = Rollout(1, 8, &r3);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(r1, r2);
+  EXPECT_NE(a, c);  // the seed matters (noise, starts, randomisation)
+}
+
+TEST(TrackingEnv, WithoutAutoResetAFinishedWorldStopsAndAClipEndIsATruncation) {
+  TrackingEnvOptions o;
+  o.auto_reset = false;
+  o.randomize = false;
+  TrackingEnvConfig c = QuietConfig();
+  c.events.clear();
+  c.terminations.clear();  // nothing fails: the clip's end finishes the episode
+  TrackingEnv env(c, ProjectG1(), {StandingClip(0.5)}, o);
+  TrackingStep step;
+  env.StartEpisode(0, 0, 0.0, false, &step);
+  int k = 0;
+  while (env.active(0) && k < 100) {
+    env.Step(RowMatrix::Zero(1, 29), &step);
+    ++k;
+  }
+  EXPECT_EQ(k, 25);  // 0.5 s at 50 Hz
+  EXPECT_TRUE(step.truncated[0]);
+  EXPECT_FALSE(step.terminated[0]);
+  ASSERT_EQ(step.episodes.size(), 1u);
+  EXPECT_EQ(step.episodes[0].reason, "clip_end");
+  EXPECT_GT(step.final_critic_observation.row(0).norm(), 0.0);
+}
+
+TEST(TrackingEnv, ConfigEntriesTheModelOrClipsCannotServeAreInputErrors) {
+  TrackingEnvConfig c = QuietConfig();
+  c.tracked_bodies.push_back("tail_link");
+  EXPECT_THROW(TrackingEnv(c, ProjectG1(), {StandingClip(1.0)}, {}), InputError);
+  ReferenceClip clip = StandingClip(1.0);
+  clip.joint_names[3] = "renamed";
+  EXPECT_THROW(TrackingEnv(QuietConfig(), ProjectG1(), {clip}, {}), InputError);
+  EXPECT_THROW(TrackingEnv(QuietConfig(), ProjectG1(), {}, {}), InputError);
+}
+
+}  // namespace
+}  // namespace rfb::sim
