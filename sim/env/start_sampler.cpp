@@ -68,6 +68,13 @@ StartSampler::Start StartSampler::Draw(SplitMix64Stream& rng) const {
   return {clip, begin + (end - begin) * rng.Uniform()};
 }
 
+void StartSampler::set_levels(const Levels& levels) {
+  if (levels.level.size() != level_.size() || levels.pending.size() != pending_.size())
+    throw std::invalid_argument("StartSampler::set_levels: another clip set (bin count differs)");
+  level_ = levels.level;
+  pending_ = levels.pending;
+}
+
 std::vector<double> StartSampler::ClipFailureLevels() const {
   std::vector<double> levels(durations_.size(), 0.0);
   for (size_t c = 0; c < durations_.size(); ++c)

@@ -36,6 +36,13 @@ class StartSampler {
   std::vector<double> ClipFailureLevels() const;
   int BinOf(int clip, double time) const;
 
+  // The failure levels and this step's pending failures, per bin (to save and restore a run).
+  struct Levels {
+    std::vector<double> level, pending;
+  };
+  Levels levels() const { return {level_, pending_}; }
+  void set_levels(const Levels& levels);  // std::invalid_argument unless sizes match bins()
+
  private:
   std::vector<double> durations_;
   std::vector<int> first_bin_;  // per clip, plus one past the end

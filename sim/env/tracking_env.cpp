@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <deque>
 
 #include "sim/control/pd_control.h"
@@ -33,6 +34,59 @@ struct ClipBinding {
   std::vector<int> bodies;             // clip body per tracked body, then the root body last
   std::vector<int> joints;             // clip joint per policy joint
 };
+
+// Plain little-endian bytes of numbers and vectors (SaveState / RestoreState).
+class ByteWriter {
+ public:
+  template <typename T>
+  void Put(const T& value) {
+    bytes_.append(reinterpret_cast<const char*>(&value), sizeof(T));
+  }
+  void PutVector(const VecX& v) {
+    Put<std::int64_t>(v.size());
+    bytes_.append(reinterpret_cast<const char*>(v.data()), sizeof(double) * static_cast<size_t>(v.size()));
+  }
+  void PutDoubles(const std::vector<double>& v) { PutVector(Eigen::Map<const VecX>(v.data(), static_cast<Eigen::Index>(v.size()))); }
+  std::string& bytes() { return bytes_; }
+
+ private:
+  std::string bytes_;
+};
+
+class ByteReader {
+ public:
+  explicit ByteReader(const std::string& bytes) : bytes_(bytes) {}
+  template <typename T>
+  T Get() {
+    T value;
+    Take(&value, sizeof(T));
+    return value;
+  }
+  VecX GetVector() {
+    const auto n = Get<std::int64_t>();
+    if (n < 0 || static_cast<size_t>(n) * sizeof(double) > bytes_.size() - at_) Fail();
+    VecX v(n);
+    Take(v.data(), sizeof(double) * static_cast<size_t>(n));
+    return v;
+  }
+  std::vector<double> GetDoubles() {
+    const VecX v = GetVector();
+    return std::vector<double>(v.data(), v.data() + v.size());
+  }
+  bool done() const { return at_ == bytes_.size(); }
+  [[noreturn]] static void Fail() { throw InputError("tracking environment state: truncated or from another environment"); }
+
+ private:
+  void Take(void* out, size_t n) {
+    if (n > bytes_.size() - at_) Fail();
+    std::memcpy(out, bytes_.data() + at_, n);
+    at_ += n;
+  }
+  const std::string& bytes_;
+  size_t at_ = 0;
+};
+
+constexpr std::uint64_t kStateMagic = 0x52464254524b3031ull;  // "RFBTRK01"
 
 TermParameters WithDefaults(const TermParameters& defaults, const TermParameters& given) {
   TermParameters p = defaults;
@@ -488,6 +542,85 @@ bool TrackingEnv::active(int env) const { return impl_->worlds.at(env).active; }
 const Simulator& TrackingEnv::simulator(int env) const { return *impl_->worlds.at(env).sim; }
 double TrackingEnv::clip_time(int env) const { return impl_->worlds.at(env).clip_time; }
 int TrackingEnv::clip(int env) const { return impl_->worlds.at(env).clip; }
+
+std::string TrackingEnv::SaveState() const {
+  const Impl& m = *impl_;
+  ByteWriter out;
+  out.Put(kStateMagic);
+  out.Put<std::int64_t>(static_cast<std::int64_t>(m.worlds.size()));
+  for (const Impl::World& w : m.worlds) {
+    const SimState s = w.sim->SaveState();
+    out.Put(s.time);
+    out.PutVector(s.qpos);
+    out.PutVector(s.qvel);
+    out.PutDoubles(s.engine_data);
+    out.Put(w.rng.state());
+    out.Put<std::int32_t>(w.clip);
+    out.Put(w.start_time);
+    out.Put(w.clip_time);
+    out.Put(w.episode_time);
+    out.Put<std::int32_t>(w.steps);
+    out.Put(w.reward_sum);
+    out.PutDoubles(w.reward_term_sums);
+    out.Put<std::uint8_t>(w.active);
+    out.PutVector(w.frame.action);
+    out.PutVector(w.frame.last_action);
+    out.Put<std::int64_t>(static_cast<std::int64_t>(w.delayed.size()));
+    for (const VecX& a : w.delayed) out.PutVector(a);
+    out.PutDoubles(w.next_interval);
+  }
+  const StartSampler::Levels levels = m.sampler->levels();
+  out.PutDoubles(levels.level);
+  out.PutDoubles(levels.pending);
+  out.Put(m.start_rng.state());
+  return std::move(out.bytes());
+}
+
+void TrackingEnv::RestoreState(const std::string& bytes) {
+  Impl& m = *impl_;
+  ByteReader in(bytes);
+  if (in.Get<std::uint64_t>() != kStateMagic || in.Get<std::int64_t>() != static_cast<std::int64_t>(m.worlds.size())) ByteReader::Fail();
+  for (Impl::World& w : m.worlds) {
+    SimState s;
+    s.time = in.Get<double>();
+    s.qpos = in.GetVector();
+    s.qvel = in.GetVector();
+    s.engine_data = in.GetDoubles();
+    if (s.qpos.size() != m.model.nq() || s.qvel.size() != m.model.nv()) ByteReader::Fail();
+    w.rng = SplitMix64Stream(in.Get<std::uint64_t>());
+    w.clip = in.Get<std::int32_t>();
+    if (w.clip < 0 || w.clip >= static_cast<int>(m.clips.size())) ByteReader::Fail();
+    w.start_time = in.Get<double>();
+    w.clip_time = in.Get<double>();
+    w.episode_time = in.Get<double>();
+    w.steps = in.Get<std::int32_t>();
+    w.reward_sum = in.Get<double>();
+    w.reward_term_sums = in.GetDoubles();
+    w.active = in.Get<std::uint8_t>() != 0;
+    w.frame.action = in.GetVector();
+    w.frame.last_action = in.GetVector();
+    w.delayed.resize(static_cast<size_t>(in.Get<std::int64_t>()));
+    for (VecX& a : w.delayed) a = in.GetVector();
+    w.next_interval = in.GetDoubles();
+    if (w.reward_term_sums.size() != m.rewards.size() || w.next_interval.size() != m.interval_events.size() ||
+        w.frame.action.size() != static_cast<Eigen::Index>(m.policy_joints.size()))
+      ByteReader::Fail();
+    w.done = w.failed = false;
+    w.reason.clear();
+    w.sim->RestoreState(s);
+    m.UpdateFrame(w);
+  }
+  StartSampler::Levels levels;
+  levels.level = in.GetDoubles();
+  levels.pending = in.GetDoubles();
+  try {
+    m.sampler->set_levels(levels);
+  } catch (const std::invalid_argument&) {
+    ByteReader::Fail();
+  }
+  m.start_rng = SplitMix64Stream(in.Get<std::uint64_t>());
+  if (!in.done()) ByteReader::Fail();
+}
 
 namespace {
 

@@ -102,6 +102,14 @@ class TrackingEnv {
   void StartEpisode(int env, int clip, double time, bool reset_events, TrackingStep* out);
   bool active(int env) const;          // false once finished without auto_reset
 
+  // Everything that changes while stepping (each world's engine state, episode clock, random
+  // stream, delayed actions; the start sampler), as bytes: a trainer saves it with its own state
+  // so that a resumed run continues bit-identically. RestoreState needs an environment built
+  // with the same config, model, clips and options; it throws InputError otherwise. The
+  // observations are not part of it (the caller keeps the last TrackingStep).
+  std::string SaveState() const;
+  void RestoreState(const std::string& bytes);
+
   // The world's current state (RobotModel layout) and reference clip time.
   const Simulator& simulator(int env) const;
   double clip_time(int env) const;

@@ -20,6 +20,8 @@ inline std::uint64_t SplitMix64(std::uint64_t x) {
 class SplitMix64Stream {
  public:
   explicit SplitMix64Stream(std::uint64_t seed) : state_(seed) {}
+  // The stream's position: SplitMix64Stream(s.state()) continues exactly where s is.
+  std::uint64_t state() const { return state_; }
   std::uint64_t Next() {
     const std::uint64_t out = SplitMix64(state_);
     state_ += 0x9e3779b97f4a7c15ull;

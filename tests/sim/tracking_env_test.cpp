@@ -274,6 +274,32 @@ TEST(TrackingEnv, SameSeedSameResultsWhateverTheThreadCount) {
   EXPECT_NE(a, c);  // the seed matters (noise, starts, randomisation)
 }
 
+TEST(TrackingEnv, ASavedStateContinuesBitIdenticallyInAFreshEnvironment) {
+  TrackingEnvOptions o;
+  o.num_envs = 3;
+  o.threads = 2;
+  o.seed = 11;
+  const std::vector<ReferenceClip> clips = {StandingClip(2.0), WaveClip(2.0)};
+  TrackingEnv a(QuietConfig(), ProjectG1(), clips, o);
+  TrackingStep step_a;
+  a.Reset(&step_a);
+  for (int k = 0; k < 40; ++k) a.Step(Actions(3, k), &step_a);
+  const std::string saved = a.SaveState();
+  TrackingStep step_b = step_a;
+  for (int k = 40; k < 100; ++k) a.Step(Actions(3, k), &step_a);
+
+  TrackingEnv b(QuietConfig(), ProjectG1(), clips, o);
+  b.RestoreState(saved);
+  for (int k = 40; k < 100; ++k) b.Step(Actions(3, k), &step_b);
+  EXPECT_EQ(step_a.policy_observation, step_b.policy_observation);
+  EXPECT_EQ(step_a.reward, step_b.reward);
+  EXPECT_THROW(b.RestoreState(saved.substr(0, saved.size() / 2)), InputError);
+  TrackingEnvOptions other = o;
+  other.num_envs = 2;
+  TrackingEnv c(QuietConfig(), ProjectG1(), clips, other);
+  EXPECT_THROW(c.RestoreState(saved), InputError);
+}
+
 TEST(TrackingEnv, WithoutAutoResetAFinishedWorldStopsAndAClipEndIsATruncation) {
   TrackingEnvOptions o;
   o.auto_reset = false;
