@@ -37,6 +37,7 @@ inline constexpr LearnedCommand kLearnedCommands[] = {
     {"evaluator", "the text-motion evaluator: train, score, check"},
     {"policy", "Run externally trained TorchScript policies in Bullet or MuJoCo"},
     {"generator", "the motion generator: train the motion VAE, reconstruct"},
+    {"track", "the reference tracker: train with PPO"},
 };
 // The description of the learned command `name`; throws std::logic_error for a name not listed.
 const char* LearnedCommandDescription(const char* name);

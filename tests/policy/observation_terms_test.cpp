@@ -146,7 +146,7 @@ TEST(ObservationTerms, ConfigurationErrorsNameTheTerm) {
 }
 
 TEST(ObservationTerms, RegisteredTermsComposeWithBuiltIns) {
-  RegisterObservationTerm({"test_root_height", "root z", {{"offset", 0.0}}, true, false, [](int) { return 1; },
+  RegisterObservationTerm({"test_root_height", "root z", {{"offset", 0.0}}, true, false, [](int, int) { return 1; },
                            [](const ObservationContext& c, const TermParameters& p, double* out) {
                              out[0] = c.qpos[c.root_qpos + 2] - p.at("offset");
                            }});

@@ -1,0 +1,86 @@
+// rfb track train CONFIG [--out DIR] [--seed S] [--iterations N] [--no-resume]
+//   trains the reference tracker with PPO (methods/tracker/ppo_trainer.h) in the tracking
+//   environment the config describes (sim/env/tracking_config.h), on the clips of its
+//   [references] table, with its [ppo] settings; DIR defaults to runs/track/<config name>.
+//   Progress on stderr; Ctrl-C (SIGINT/SIGTERM) saves the state, exit 130, and the same command
+//   resumes exactly. --iterations overrides ppo.iterations (a larger number trains on).
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "bench/cli/commands.h"
+#include "bench/cli/torch/training_cli.h"
+#include "methods/retarget/reference_library.h"
+#include "methods/tracker/ppo_trainer.h"
+#include "sim/env/tracking_config.h"
+#include "sim/mjcf/mjcf_importer.h"
+#include "sim/util/error.h"
+
+namespace rfb::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrainArgs {
+  std::string config, out;
+  std::uint64_t seed = 0;
+  int iterations = 0;
+  bool no_resume = false;
+};
+
+void RunTrain(const TrainArgs& args) {
+  const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"});
+  tracker::PpoConfig ppo = tracker::LoadPpoConfig(args.config);
+  if (args.iterations > 0) ppo.iterations = args.iterations;
+  const sim::RobotModel model = sim::LoadMjcf(env.model_file);
+  std::vector<sim::ReferenceClip> clips = retarget::LoadReferencesFromConfig(args.config, model);
+  const std::string out = args.out.empty() ? (fs::path("runs/track") / fs::path(args.config).stem()).string() : args.out;
+  std::fprintf(stderr, "track train: %zu reference clips, %d worlds on %d threads, %d x %d steps per iteration, %d iterations -> %s\n",
+               clips.size(), ppo.num_envs, ppo.threads, ppo.num_envs, ppo.steps_per_env, ppo.iterations, out.c_str());
+  StopOnSignal signals;
+  tracker::PpoRunOptions options;
+  options.run_dir = out;
+  options.seed = args.seed;
+  options.resume = !args.no_resume;
+  options.stop = signals.stop();
+  options.progress = [](const tracker::PpoIteration& it, int iterations, double eta) {
+    std::fprintf(stderr,
+                 "track train: iteration %d/%d  steps %lld  return %.3f  episode %.2f s  success %.2f  std %.3f  lr %.2g  "
+                 "%.0f steps/s (collect %.2f s, learn %.2f s)  ETA %.0f s\n",
+                 it.iteration, iterations, it.env_steps, it.episode_return, it.episode_seconds, it.success, it.action_std,
+                 it.learning_rate, it.steps_per_second, it.collect_seconds, it.learn_seconds, eta);
+    std::string ends;
+    for (const auto& [reason, count] : it.end_reasons) ends += " " + reason + " " + std::to_string(count);
+    if (!ends.empty()) std::fprintf(stderr, "track train:   episodes ended by%s\n", ends.c_str());
+  };
+  const tracker::PpoSummary summary = tracker::TrainTracker(env, model, std::move(clips), ppo, options);
+  if (summary.resumed_from >= 0) std::printf("resumed after iteration %d\n", summary.resumed_from);
+  if (summary.stopped) {
+    std::printf("interrupted after %d iterations: state saved to %s/state.bin; run the same command to resume\n", summary.iterations_done,
+                out.c_str());
+    SetExitCode(130);
+    return;
+  }
+  const tracker::PpoIteration* last = summary.log.empty() ? nullptr : &summary.log.back();
+  std::printf("tracker trained: %d iterations, %lld policy steps, %.1f s this run; last: return %.3f, success %.2f -> %s/policy.pt\n",
+              summary.iterations_done, last ? last->env_steps : 0LL, summary.seconds, last ? last->episode_return : 0.0,
+              last ? last->success : 0.0, out.c_str());
+}
+
+void AddTrackCommands(CLI::App& app) {
+  CLI::App* track = app.add_subcommand("track", LearnedCommandDescription("track"));
+  track->require_subcommand(1);
+  static TrainArgs train;
+  CLI::App* t = track->add_subcommand("train", "train the reference tracker with PPO (Ctrl-C saves; the same command resumes)");
+  t->add_option("config", train.config, "training config: the tracking environment plus [ppo] and [references]")->required()->check(CLI::ExistingFile);
+  t->add_option("--out", train.out, "run folder (default runs/track/<config name>)");
+  t->add_option("--seed", train.seed, "seed (same seed -> same run)")->capture_default_str();
+  t->add_option("--iterations", train.iterations, "override ppo.iterations");
+  t->add_flag("--no-resume", train.no_resume, "ignore an existing state in the run folder");
+  t->callback([] { RunTrain(train); });
+}
+
+const CommandRegistrar kRegisterTrack("track", &AddTrackCommands);
+
+}  // namespace
+}  // namespace rfb::cli

@@ -1,0 +1,533 @@
+#include "methods/tracker/ppo_trainer.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cstring>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "methods/tracker/torchscript_policy.h"
+#include "methods/training/resumable_training.h"
+#include "methods/training/training_curves.h"
+#include "sim/env/toml_reader.h"
+#include "sim/env/tracking_env.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+#include "sim/util/random.h"
+
+namespace rfb::tracker {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using sim::RowMatrix;
+using sim::VecX;
+
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+// rsl_rl's empirical normalisation: running mean and variance over every observation seen in
+// rollouts; normalised = (x - mean) / (std + 0.01).
+struct Normalizer {
+  VecX mean, var;
+  double count = 0.0;
+  explicit Normalizer(int n = 0) : mean(VecX::Zero(n)), var(VecX::Ones(n)) {}
+
+  void Update(const RowMatrix& x) {
+    const double n = static_cast<double>(x.rows());
+    if (n == 0) return;
+    const VecX batch_mean = x.colwise().mean().transpose();
+    const VecX batch_var = (x.rowwise() - batch_mean.transpose()).array().square().colwise().mean().transpose();
+    if (count == 0.0) {
+      mean = batch_mean;
+      var = batch_var;
+      count = n;
+      return;
+    }
+    const double total = count + n;
+    const VecX delta = batch_mean - mean;
+    mean += delta * (n / total);
+    var = (var * count + batch_var * n + delta.cwiseProduct(delta) * (count * n / total)) / total;  // Chan et al.
+    count = total;
+  }
+  VecX Scale() const { return var.cwiseSqrt().array() + 0.01; }
+  torch::Tensor Apply(const RowMatrix& x) const {
+    const RowMatrix normalised = (x.rowwise() - mean.transpose()).array().rowwise() / Scale().transpose().array();
+    return torch::from_blob(const_cast<double*>(normalised.data()), {normalised.rows(), normalised.cols()}, torch::kFloat64)
+        .to(torch::kFloat32);
+  }
+};
+
+torch::nn::Sequential Mlp(int in, const std::vector<int>& hidden, int out) {
+  torch::nn::Sequential net;
+  int width = in;
+  for (int h : hidden) {
+    net->push_back(torch::nn::Linear(width, h));
+    net->push_back(torch::nn::ELU());
+    width = h;
+  }
+  net->push_back(torch::nn::Linear(width, out));
+  return net;
+}
+
+RowMatrix ToMatrix(const torch::Tensor& t) {
+  const torch::Tensor d = t.to(torch::kFloat64).contiguous();
+  return Eigen::Map<const RowMatrix>(d.data_ptr<double>(), d.size(0), d.size(1));
+}
+
+torch::Tensor ToTensor(const VecX& v) { return torch::from_blob(const_cast<double*>(v.data()), {v.size()}, torch::kFloat64).clone(); }
+VecX ToVec(const torch::Tensor& t) {
+  const torch::Tensor d = t.to(torch::kFloat64).contiguous();
+  return Eigen::Map<const VecX>(d.data_ptr<double>(), d.numel());
+}
+torch::Tensor Bytes(const std::string& s) {
+  torch::Tensor t = torch::empty({static_cast<std::int64_t>(s.size())}, torch::kUInt8);
+  std::memcpy(t.data_ptr<std::uint8_t>(), s.data(), s.size());
+  return t;
+}
+std::string FromBytes(const torch::Tensor& t) {
+  const torch::Tensor c = t.contiguous();
+  return std::string(reinterpret_cast<const char*>(c.data_ptr<std::uint8_t>()), static_cast<size_t>(c.numel()));
+}
+
+nlohmann::json IterationJson(const PpoIteration& it) {
+  return {{"iteration", it.iteration}, {"env_steps", it.env_steps}, {"mean_step_reward", it.mean_step_reward},
+          {"episodes", it.episodes}, {"episode_return", it.episode_return}, {"episode_seconds", it.episode_seconds},
+          {"success", it.success}, {"end_reasons", it.end_reasons}, {"reward_terms", it.reward_terms}, {"policy_loss", it.policy_loss},
+          {"value_loss", it.value_loss}, {"entropy", it.entropy}, {"kl", it.kl}, {"learning_rate", it.learning_rate},
+          {"action_std", it.action_std}, {"collect_seconds", it.collect_seconds}, {"learn_seconds", it.learn_seconds},
+          {"steps_per_second", it.steps_per_second}};
+}
+
+double NumberOr(const nlohmann::json& j, double fallback = NAN) { return j.is_number() ? j.get<double>() : fallback; }
+
+PpoIteration IterationFromJson(const nlohmann::json& j) {
+  PpoIteration it;
+  it.iteration = j.at("iteration").get<int>();
+  it.env_steps = j.at("env_steps").get<long long>();
+  it.mean_step_reward = NumberOr(j.at("mean_step_reward"));
+  it.episodes = j.at("episodes").get<int>();
+  it.episode_return = NumberOr(j.at("episode_return"));
+  it.episode_seconds = NumberOr(j.at("episode_seconds"));
+  it.success = NumberOr(j.at("success"));
+  it.end_reasons = j.at("end_reasons").get<std::map<std::string, int>>();
+  for (const auto& v : j.at("reward_terms")) it.reward_terms.push_back(NumberOr(v));
+  it.policy_loss = NumberOr(j.at("policy_loss"));
+  it.value_loss = NumberOr(j.at("value_loss"));
+  it.entropy = NumberOr(j.at("entropy"));
+  it.kl = NumberOr(j.at("kl"));
+  it.learning_rate = NumberOr(j.at("learning_rate"));
+  it.action_std = NumberOr(j.at("action_std"));
+  it.collect_seconds = NumberOr(j.at("collect_seconds"));
+  it.learn_seconds = NumberOr(j.at("learn_seconds"));
+  it.steps_per_second = NumberOr(j.at("steps_per_second"));
+  return it;
+}
+
+void WriteLog(const std::string& dir, const std::vector<PpoIteration>& log, const std::vector<std::string>& reward_names) {
+  std::ostringstream csv;
+  csv << "iteration,env_steps,mean_step_reward,episodes,episode_return,episode_seconds,success";
+  for (const std::string& r : reward_names) csv << ",reward_" << r;
+  csv << ",policy_loss,value_loss,entropy,kl,learning_rate,action_std,collect_seconds,learn_seconds,steps_per_second\n";
+  char buffer[64];
+  auto put = [&](double v) {
+    std::snprintf(buffer, sizeof(buffer), ",%.6g", v);
+    csv << buffer;
+  };
+  for (const PpoIteration& it : log) {
+    csv << it.iteration << "," << it.env_steps;
+    put(it.mean_step_reward);
+    csv << "," << it.episodes;
+    put(it.episode_return);
+    put(it.episode_seconds);
+    put(it.success);
+    for (double r : it.reward_terms) put(r);
+    for (double v : {it.policy_loss, it.value_loss, it.entropy, it.kl, it.learning_rate, it.action_std, it.collect_seconds,
+                     it.learn_seconds, it.steps_per_second})
+      put(v);
+    csv << "\n";
+  }
+  WriteFileAtomically((fs::path(dir) / "training_log.csv").string(), csv.str());
+
+  std::vector<double> x;
+  std::vector<training::CurveSeries> series = {{"episode return", {}}, {"episode length (s)", {}}, {"success (no failure)", {}},
+                                               {"mean step reward", {}}, {"action std", {}}, {"policy steps / s", {}}};
+  for (const std::string& r : reward_names) series.push_back({"reward: " + r + " (per step)", {}});
+  for (const PpoIteration& it : log) {
+    x.push_back(it.iteration);
+    const double row[] = {it.episode_return, it.episode_seconds, it.success, it.mean_step_reward, it.action_std, it.steps_per_second};
+    for (int k = 0; k < 6; ++k) series[k].values.push_back(row[k]);
+    for (size_t r = 0; r < reward_names.size(); ++r) series[6 + r].values.push_back(it.reward_terms[r]);
+  }
+  training::WriteTrainingCurvesSvg((fs::path(dir) / "training_curves.svg").string(), "PPO tracker training", "iteration", x, series);
+}
+
+}  // namespace
+
+PpoConfig LoadPpoConfig(const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
+  }
+  PpoConfig c;
+  sim::TomlTableReader top(root, path, "");
+  const toml::table* ppo = top.Table("ppo");
+  if (!ppo) return c;
+  sim::TomlTableReader r(*ppo, path, "ppo");
+  c.where = r.WhereOf(*ppo, "");
+  auto integer = [&](const char* key, int* out, int minimum) {
+    long long v = *out;
+    if (r.Integer(key, &v) && v < minimum) r.Fail(*ppo->get(key), key, "expected an integer >= " + std::to_string(minimum));
+    *out = static_cast<int>(v);
+  };
+  auto sizes = [&](const char* key, std::vector<int>* out) {
+    std::vector<double> v;
+    if (!r.Numbers(key, &v, false)) return;
+    out->clear();
+    for (double x : v) {
+      if (x < 1 || x != std::floor(x)) r.Fail(*ppo->get(key), key, "expected layer widths, positive integers");
+      out->push_back(static_cast<int>(x));
+    }
+  };
+  integer("num_envs", &c.num_envs, 1);
+  integer("threads", &c.threads, 1);
+  integer("steps_per_env", &c.steps_per_env, 1);
+  integer("iterations", &c.iterations, 1);
+  integer("save_every", &c.save_every, 1);
+  integer("epochs", &c.epochs, 1);
+  integer("minibatches", &c.minibatches, 1);
+  r.Positive("learning_rate", &c.learning_rate);
+  r.Bool("adaptive_learning_rate", &c.adaptive_learning_rate);
+  r.Positive("desired_kl", &c.desired_kl);
+  r.Positive("gamma", &c.gamma);
+  r.Positive("lambda", &c.lambda, true);
+  r.Positive("clip", &c.clip);
+  r.Positive("entropy_coef", &c.entropy_coef, true);
+  r.Positive("value_coef", &c.value_coef);
+  r.Bool("clip_value_loss", &c.clip_value_loss);
+  r.Positive("max_grad_norm", &c.max_grad_norm);
+  sizes("actor_hidden", &c.actor_hidden);
+  sizes("critic_hidden", &c.critic_hidden);
+  r.Positive("init_std", &c.init_std);
+  if (c.gamma > 1.0) r.Fail(*ppo->get("gamma"), "gamma", "expected a discount in (0, 1]");
+  if (c.lambda > 1.0) r.Fail(*ppo->get("lambda"), "lambda", "expected a value in [0, 1]");
+  r.RejectUnknown({"num_envs", "threads", "steps_per_env", "iterations", "save_every", "epochs", "minibatches", "learning_rate",
+                   "adaptive_learning_rate", "desired_kl", "gamma", "lambda", "clip", "entropy_coef", "value_coef",
+                   "clip_value_loss", "max_grad_norm", "actor_hidden", "critic_hidden", "init_std"});
+  return c;
+}
+
+PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::RobotModel& model, std::vector<sim::ReferenceClip> clips,
+                        const PpoConfig& c, const PpoRunOptions& options) {
+  const auto start = Clock::now();
+  at::set_num_threads(1);
+  torch::manual_seed(options.seed);
+  fs::create_directories(options.run_dir);
+  const std::string state_path = (fs::path(options.run_dir) / "state.bin").string();
+
+  sim::TrackingEnvOptions env_options;
+  env_options.num_envs = c.num_envs;
+  env_options.threads = c.threads;
+  env_options.seed = options.seed;
+  sim::TrackingEnv env(env_config, model, std::move(clips), env_options);
+  const int N = env.num_envs(), A = env.action_size(), P = env.policy_observation_size(), C = env.critic_observation_size();
+  const int T = c.steps_per_env;
+  const int R = static_cast<int>(env.reward_names().size());
+
+  torch::nn::Sequential actor = Mlp(P, c.actor_hidden, A), critic = Mlp(C, c.critic_hidden, 1);
+  torch::Tensor log_std = torch::full({A}, std::log(c.init_std), torch::kFloat32).set_requires_grad(true);
+  std::vector<torch::Tensor> parameters = actor->parameters();
+  for (const torch::Tensor& p : critic->parameters()) parameters.push_back(p);
+  parameters.push_back(log_std);
+  torch::optim::Adam optimizer(parameters, torch::optim::AdamOptions(c.learning_rate));
+  Normalizer policy_norm(P), critic_norm(C);
+  double learning_rate = c.learning_rate;
+  sim::TrackingStep step;
+  std::vector<PpoIteration> log;
+
+  // The run key: whatever decides the numbers of every iteration.
+  training::RunKey key;
+  key.numbers = {static_cast<double>(options.seed), double(N), double(T), double(c.epochs), double(c.minibatches), c.learning_rate,
+                 c.desired_kl, c.gamma, c.lambda, c.clip, c.entropy_coef, c.value_coef, c.max_grad_norm, c.init_std,
+                 double(c.adaptive_learning_rate), double(c.clip_value_loss), double(P), double(C), double(A),
+                 double(env.clips().size())};
+  for (int h : c.actor_hidden) key.text += std::to_string(h) + ",";
+  key.text += "|";
+  for (int h : c.critic_hidden) key.text += std::to_string(h) + ",";
+  for (const sim::ReferenceClip& clip : env.clips()) key.text += "|" + clip.name;
+
+  PpoSummary summary;
+  training::Position position;
+  if (options.resume)
+    if (std::optional<training::SavedState> saved = training::LoadState(state_path, key)) {
+      std::istringstream in(saved->payload);
+      torch::serialize::InputArchive archive;
+      archive.load_from(in);
+      torch::serialize::InputArchive actor_archive, critic_archive, optimizer_archive;
+      archive.read("actor", actor_archive);
+      archive.read("critic", critic_archive);
+      archive.read("optimizer", optimizer_archive);
+      actor->load(actor_archive);
+      critic->load(critic_archive);
+      optimizer.load(optimizer_archive);
+      torch::Tensor t;
+      archive.read("log_std", t);
+      log_std.data().copy_(t);
+      auto read = [&](const char* name) {
+        torch::Tensor v;
+        archive.read(name, v);
+        return v;
+      };
+      policy_norm.mean = ToVec(read("policy_mean"));
+      policy_norm.var = ToVec(read("policy_var"));
+      critic_norm.mean = ToVec(read("critic_mean"));
+      critic_norm.var = ToVec(read("critic_var"));
+      const VecX scalars = ToVec(read("scalars"));
+      policy_norm.count = scalars[0];
+      critic_norm.count = scalars[1];
+      learning_rate = scalars[2];
+      env.RestoreState(FromBytes(read("env")));
+      step.policy_observation = ToMatrix(read("policy_obs"));
+      step.critic_observation = ToMatrix(read("critic_obs"));
+      for (const auto& j : nlohmann::json::parse(FromBytes(read("log")))) log.push_back(IterationFromJson(j));
+      position = saved->position;
+      summary.resumed_from = position.epoch;
+    }
+  if (summary.resumed_from < 0) env.Reset(&step);
+
+  auto set_learning_rate = [&](double lr) {
+    for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+  };
+  set_learning_rate(learning_rate);
+
+  auto save = [&](const training::Position& at) {
+    torch::serialize::OutputArchive archive, actor_archive, critic_archive, optimizer_archive;
+    actor->save(actor_archive);
+    critic->save(critic_archive);
+    optimizer.save(optimizer_archive);
+    archive.write("actor", actor_archive);
+    archive.write("critic", critic_archive);
+    archive.write("optimizer", optimizer_archive);
+    archive.write("log_std", log_std.detach());
+    archive.write("policy_mean", ToTensor(policy_norm.mean));
+    archive.write("policy_var", ToTensor(policy_norm.var));
+    archive.write("critic_mean", ToTensor(critic_norm.mean));
+    archive.write("critic_var", ToTensor(critic_norm.var));
+    archive.write("scalars", ToTensor((VecX(3) << policy_norm.count, critic_norm.count, learning_rate).finished()));
+    archive.write("env", Bytes(env.SaveState()));
+    archive.write("policy_obs", torch::from_blob(step.policy_observation.data(), {N, P}, torch::kFloat64).clone());
+    archive.write("critic_obs", torch::from_blob(step.critic_observation.data(), {N, C}, torch::kFloat64).clone());
+    nlohmann::json entries = nlohmann::json::array();
+    for (const PpoIteration& it : log) entries.push_back(IterationJson(it));
+    archive.write("log", Bytes(entries.dump()));
+    std::ostringstream bytes;
+    archive.save_to(bytes);
+    training::SaveState(state_path, key, at, bytes.str());
+
+    // The deployable actor: normaliser + MLP as one TorchScript module.
+    TorchScriptModuleSpec spec;
+    spec.class_name = "TrackerPolicy";
+    auto tensor_data = [](const std::string& name, const torch::Tensor& t) {
+      const torch::Tensor f = t.detach().to(torch::kFloat32).contiguous();
+      TensorData d{name, std::vector<std::int64_t>(f.sizes().begin(), f.sizes().end()), {}};
+      d.values.assign(f.data_ptr<float>(), f.data_ptr<float>() + f.numel());
+      return d;
+    };
+    spec.buffers.push_back(tensor_data("obs_mean", ToTensor(policy_norm.mean)));
+    spec.buffers.push_back(tensor_data("obs_scale", ToTensor(policy_norm.Scale())));
+    std::string source = "\ndef forward(self, obs):\n    x = (obs - self.obs_mean) / self.obs_scale\n";
+    int layer = 0;
+    const std::vector<torch::Tensor> actor_parameters = actor->parameters();
+    for (size_t k = 0; k + 1 < actor_parameters.size(); k += 2, ++layer) {
+      const std::string w = "w" + std::to_string(layer), b = "b" + std::to_string(layer);
+      spec.parameters.push_back(tensor_data(w, actor_parameters[k]));
+      spec.parameters.push_back(tensor_data(b, actor_parameters[k + 1]));
+      const bool last = k + 2 >= actor_parameters.size();
+      source += last ? "    return torch.matmul(x, self." + w + ".t()) + self." + b + "\n"
+                     : "    x = torch.elu(torch.matmul(x, self." + w + ".t()) + self." + b + ")\n";
+    }
+    spec.source = source;
+    SaveTorchScriptModule(spec, (fs::path(options.run_dir) / "policy.pt").string());
+    WriteLog(options.run_dir, log, env.reward_names());
+  };
+
+  training::LoopOptions loop;
+  loop.epochs = c.iterations;
+  loop.batches = 1;
+  loop.stop = options.stop;
+  loop.progress_every = 1 << 30;  // the PPO progress callback reports instead
+
+  const double gamma = c.gamma;
+  auto iterate = [&](int iteration, int) -> double {
+    const auto collect_start = Clock::now();
+    auto gen = at::detail::createCPUGenerator(BatchSeed(options.seed, iteration, -1));
+    torch::Tensor obs_buf = torch::empty({T, N, P}), critic_buf = torch::empty({T, N, C}), act_buf = torch::empty({T, N, A});
+    torch::Tensor logp_buf = torch::empty({T, N}), value_buf = torch::empty({T, N}), reward_buf = torch::empty({T, N}),
+                  done_buf = torch::empty({T, N}), mu_buf = torch::empty({T, N, A});
+    PpoIteration it;
+    it.iteration = iteration + 1;
+    it.reward_terms.assign(R, 0.0);
+    double episode_return = 0.0, episode_seconds = 0.0, successes = 0.0;
+    double reward_sum = 0.0;
+    for (int t = 0; t < T; ++t) {
+      policy_norm.Update(step.policy_observation);
+      critic_norm.Update(step.critic_observation);
+      const torch::Tensor obs = policy_norm.Apply(step.policy_observation), crit = critic_norm.Apply(step.critic_observation);
+      torch::Tensor mu, action, value;
+      {
+        torch::NoGradGuard guard;
+        mu = actor->forward(obs);
+        const torch::Tensor stddev = log_std.exp();
+        action = mu + stddev * torch::randn({N, A}, gen);
+        logp_buf[t] = (-0.5 * ((action - mu) / stddev).pow(2) - log_std - 0.5 * std::log(2.0 * M_PI)).sum(-1);
+        value = critic->forward(crit).squeeze(-1);
+      }
+      obs_buf[t] = obs;
+      critic_buf[t] = crit;
+      act_buf[t] = action;
+      mu_buf[t] = mu;
+      value_buf[t] = value;
+      env.Step(ToMatrix(action), &step);
+      VecX reward = step.reward;
+      bool any_truncated = false;
+      for (int i = 0; i < N; ++i) any_truncated = any_truncated || step.truncated[i];
+      if (any_truncated) {  // a time-out is not a failure: bootstrap with the value of the state it ended in
+        torch::NoGradGuard guard;
+        const VecX final_value = ToVec(critic->forward(critic_norm.Apply(step.final_critic_observation)).squeeze(-1));
+        for (int i = 0; i < N; ++i)
+          if (step.truncated[i]) reward[i] += gamma * final_value[i];
+      }
+      torch::Tensor done = torch::empty({N});
+      for (int i = 0; i < N; ++i) done[i] = (step.terminated[i] || step.truncated[i]) ? 1.0f : 0.0f;
+      reward_buf[t] = ToTensor(reward).to(torch::kFloat32);
+      done_buf[t] = done;
+      reward_sum += step.reward.sum();
+      for (int r = 0; r < R; ++r) it.reward_terms[r] += step.reward_terms.col(r).sum();
+      for (const sim::EpisodeEnd& e : step.episodes) {
+        ++it.episodes;
+        episode_return += e.reward;
+        episode_seconds += e.steps * env.control_dt();
+        successes += e.failed ? 0.0 : 1.0;
+        ++it.end_reasons[e.reason];
+      }
+    }
+    torch::Tensor last_value;
+    {
+      torch::NoGradGuard guard;
+      last_value = critic->forward(critic_norm.Apply(step.critic_observation)).squeeze(-1);
+    }
+    // GAE.
+    torch::Tensor advantages = torch::zeros({T, N}), gae = torch::zeros({N});
+    for (int t = T - 1; t >= 0; --t) {
+      const torch::Tensor next_value = t == T - 1 ? last_value : value_buf[t + 1];
+      const torch::Tensor not_done = 1.0 - done_buf[t];
+      const torch::Tensor delta = reward_buf[t] + gamma * next_value * not_done - value_buf[t];
+      gae = delta + gamma * c.lambda * not_done * gae;
+      advantages[t] = gae;
+    }
+    const torch::Tensor returns = advantages + value_buf;
+    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8);
+    it.collect_seconds = Seconds(collect_start);
+
+    // The update.
+    const auto learn_start = Clock::now();
+    const int batch = T * N, minibatch = std::max(1, batch / c.minibatches);
+    const torch::Tensor obs_flat = obs_buf.reshape({batch, P}), critic_flat = critic_buf.reshape({batch, C}),
+                        act_flat = act_buf.reshape({batch, A}), logp_flat = logp_buf.reshape({batch}),
+                        value_flat = value_buf.reshape({batch}), return_flat = returns.reshape({batch}),
+                        adv_flat = advantages.reshape({batch}), mu_flat = mu_buf.reshape({batch, A});
+    const torch::Tensor old_std = log_std.detach().exp();
+    double policy_loss_sum = 0.0, value_loss_sum = 0.0, entropy_sum = 0.0, kl_sum = 0.0;
+    int updates = 0;
+    for (int epoch = 0; epoch < c.epochs; ++epoch) {
+      const torch::Tensor order = torch::randperm(batch, gen, torch::kLong);
+      for (int m = 0; m + minibatch <= batch; m += minibatch) {
+        const torch::Tensor idx = order.slice(0, m, m + minibatch);
+        const torch::Tensor mu = actor->forward(obs_flat.index({idx}));
+        const torch::Tensor stddev = log_std.exp();
+        const torch::Tensor actions = act_flat.index({idx});
+        const torch::Tensor logp = (-0.5 * ((actions - mu) / stddev).pow(2) - log_std - 0.5 * std::log(2.0 * M_PI)).sum(-1);
+        const torch::Tensor entropy = (0.5 + 0.5 * std::log(2.0 * M_PI) + log_std).sum().expand({minibatch});
+        const torch::Tensor value = critic->forward(critic_flat.index({idx})).squeeze(-1);
+        {
+          torch::NoGradGuard guard;
+          const torch::Tensor old_mu = mu_flat.index({idx});
+          const torch::Tensor kl = (torch::log(stddev / old_std) + (old_std.pow(2) + (old_mu - mu).pow(2)) / (2.0 * stddev.pow(2)) - 0.5)
+                                       .sum(-1)
+                                       .mean();
+          const double kl_value = kl.item<double>();
+          kl_sum += kl_value;
+          if (c.adaptive_learning_rate) {
+            if (kl_value > 2.0 * c.desired_kl) learning_rate = std::max(1e-5, learning_rate / 1.5);
+            else if (kl_value < c.desired_kl / 2.0 && kl_value > 0.0) learning_rate = std::min(1e-2, learning_rate * 1.5);
+            set_learning_rate(learning_rate);
+          }
+        }
+        const torch::Tensor adv = adv_flat.index({idx});
+        const torch::Tensor ratio = torch::exp(logp - logp_flat.index({idx}));
+        const torch::Tensor surrogate = torch::max(-adv * ratio, -adv * torch::clamp(ratio, 1.0 - c.clip, 1.0 + c.clip)).mean();
+        const torch::Tensor target = return_flat.index({idx}), old_value = value_flat.index({idx});
+        torch::Tensor value_loss;
+        if (c.clip_value_loss) {
+          const torch::Tensor clipped = old_value + torch::clamp(value - old_value, -c.clip, c.clip);
+          value_loss = torch::max((value - target).pow(2), (clipped - target).pow(2)).mean();
+        } else {
+          value_loss = (value - target).pow(2).mean();
+        }
+        const torch::Tensor loss = surrogate + c.value_coef * value_loss - c.entropy_coef * entropy.mean();
+        optimizer.zero_grad();
+        loss.backward();
+        torch::nn::utils::clip_grad_norm_(parameters, c.max_grad_norm);
+        optimizer.step();
+        policy_loss_sum += surrogate.item<double>();
+        value_loss_sum += value_loss.item<double>();
+        entropy_sum += entropy.mean().item<double>();
+        ++updates;
+      }
+    }
+    it.learn_seconds = Seconds(learn_start);
+    const double samples = static_cast<double>(batch);
+    it.env_steps = (log.empty() ? 0 : log.back().env_steps) + batch;
+    it.mean_step_reward = reward_sum / samples;
+    for (double& r : it.reward_terms) r /= samples;
+    if (it.episodes > 0) {
+      it.episode_return = episode_return / it.episodes;
+      it.episode_seconds = episode_seconds / it.episodes;
+      it.success = successes / it.episodes;
+    }
+    it.policy_loss = policy_loss_sum / std::max(1, updates);
+    it.value_loss = value_loss_sum / std::max(1, updates);
+    it.entropy = entropy_sum / std::max(1, updates);
+    it.kl = kl_sum / std::max(1, updates);
+    it.learning_rate = learning_rate;
+    it.action_std = log_std.detach().exp().mean().item<double>();
+    it.steps_per_second = samples / std::max(1e-9, it.collect_seconds + it.learn_seconds);
+    if (!std::isfinite(it.policy_loss) || !std::isfinite(it.value_loss))
+      throw std::runtime_error("PPO: the loss became non-finite at iteration " + std::to_string(it.iteration));
+    log.push_back(it);
+    if (options.progress) {
+      const int left = c.iterations - it.iteration;
+      options.progress(it, c.iterations, left * (it.collect_seconds + it.learn_seconds));
+    }
+    return it.value_loss;
+  };
+
+  const training::LoopResult result = training::RunEpochs(
+      loop, position, [](int) {}, iterate,
+      [&](const training::Position& at, bool epoch_finished) {
+        if (!epoch_finished || at.epoch % c.save_every == 0 || at.epoch >= c.iterations) save(at);
+      });
+  summary.iterations_done = static_cast<int>(log.size());
+  summary.stopped = result.stopped;
+  summary.seconds = Seconds(start);
+  summary.log = log;
+  return summary;
+}
+
+}  // namespace rfb::tracker

@@ -1,0 +1,103 @@
+#include "methods/training/training_curves.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+
+namespace rfb::training {
+namespace {
+
+std::string Number(double v) {
+  char buffer[32];
+  const double a = std::abs(v);
+  std::snprintf(buffer, sizeof(buffer), (a != 0.0 && (a < 1e-3 || a >= 1e5)) ? "%.3g" : "%.4g", v);
+  return buffer;
+}
+
+std::string Escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
+void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, const std::string& x_label,
+                            const std::vector<double>& x, const std::vector<CurveSeries>& series, int columns) {
+  for (const CurveSeries& s : series)
+    if (s.values.size() != x.size())
+      throw InputError("training curves: series '" + s.name + "' has " + std::to_string(s.values.size()) + " values for " +
+                       std::to_string(x.size()) + " x values");
+  columns = std::max(1, columns);
+  const int panel_w = 320, panel_h = 200, margin_l = 58, margin_r = 12, margin_t = 28, margin_b = 34, header = 34;
+  const int rows = static_cast<int>((series.size() + columns - 1) / columns);
+  const int width = columns * panel_w, height = header + std::max(1, rows) * panel_h;
+  std::ostringstream svg;
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height << "\" viewBox=\"0 0 " << width
+      << " " << height << "\" font-family=\"sans-serif\">\n";
+  svg << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  svg << "<text x=\"10\" y=\"22\" font-size=\"16\" font-weight=\"bold\">" << Escape(title) << "</text>\n";
+  double x_min = x.empty() ? 0.0 : *std::min_element(x.begin(), x.end());
+  double x_max = x.empty() ? 1.0 : *std::max_element(x.begin(), x.end());
+  if (!(x_max > x_min)) x_max = x_min + 1.0;
+  for (size_t k = 0; k < series.size(); ++k) {
+    const CurveSeries& s = series[k];
+    const int ox = static_cast<int>(k % columns) * panel_w, oy = header + static_cast<int>(k / columns) * panel_h;
+    const int pw = panel_w - margin_l - margin_r, ph = panel_h - margin_t - margin_b;
+    double lo = INFINITY, hi = -INFINITY;
+    for (double v : s.values)
+      if (std::isfinite(v)) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+    if (!std::isfinite(lo)) lo = 0.0, hi = 1.0;
+    if (!(hi > lo)) {
+      const double pad = std::max(1e-9, std::abs(lo) * 0.05 + 1e-6);
+      lo -= pad;
+      hi += pad;
+    }
+    svg << "<g transform=\"translate(" << ox << "," << oy << ")\">\n";
+    svg << "<text x=\"" << margin_l << "\" y=\"18\" font-size=\"13\">" << Escape(s.name) << "</text>\n";
+    svg << "<rect x=\"" << margin_l << "\" y=\"" << margin_t << "\" width=\"" << pw << "\" height=\"" << ph
+        << "\" fill=\"none\" stroke=\"#999\"/>\n";
+    svg << "<text x=\"" << margin_l - 4 << "\" y=\"" << margin_t + 10 << "\" font-size=\"10\" text-anchor=\"end\">" << Number(hi) << "</text>\n";
+    svg << "<text x=\"" << margin_l - 4 << "\" y=\"" << margin_t + ph << "\" font-size=\"10\" text-anchor=\"end\">" << Number(lo) << "</text>\n";
+    svg << "<text x=\"" << margin_l << "\" y=\"" << margin_t + ph + 14 << "\" font-size=\"10\">" << Number(x_min) << "</text>\n";
+    svg << "<text x=\"" << margin_l + pw << "\" y=\"" << margin_t + ph + 14 << "\" font-size=\"10\" text-anchor=\"end\">" << Number(x_max)
+        << "</text>\n";
+    svg << "<text x=\"" << margin_l + pw / 2 << "\" y=\"" << margin_t + ph + 28 << "\" font-size=\"10\" text-anchor=\"middle\">"
+        << Escape(x_label) << "</text>\n";
+    std::string points;
+    double last = NAN;
+    for (size_t i = 0; i < x.size(); ++i) {
+      const double v = s.values[i];
+      if (!std::isfinite(v)) {
+        if (!points.empty()) svg << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"" << points << "\"/>\n";
+        points.clear();
+        continue;
+      }
+      last = v;
+      const double px = margin_l + pw * (x[i] - x_min) / (x_max - x_min);
+      const double py = margin_t + ph * (1.0 - (v - lo) / (hi - lo));
+      points += Number(px) + "," + Number(py) + " ";
+    }
+    if (!points.empty()) svg << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"" << points << "\"/>\n";
+    if (std::isfinite(last))
+      svg << "<text x=\"" << margin_l + pw << "\" y=\"18\" font-size=\"11\" text-anchor=\"end\" fill=\"#1f77b4\">last " << Number(last)
+          << "</text>\n";
+    svg << "</g>\n";
+  }
+  svg << "</svg>\n";
+  WriteFileAtomically(path, svg.str());
+}
+
+}  // namespace rfb::training

@@ -1,0 +1,124 @@
+// PPO on the tracking environment (methods/tracker/ppo_trainer.h), tiny: two FK-made reference
+// clips of the project G1 written as motion .npz files, 8 worlds, small nets. What it pins: the
+// run folder's files, a stopped run and a resumed one give the very weights of one straight run,
+// the [ppo] table's errors, and the exported TorchScript actor runs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "methods/retarget/reference_library.h"
+#include "methods/tracker/ppo_trainer.h"
+#include "methods/tracker/torchscript_policy.h"
+#include "sim/env/tracking_config.h"
+#include "sim/mjcf/mjcf_importer.h"
+#include "sim/util/error.h"
+#include "tests/test_support.h"
+
+namespace rfb::tracker {
+namespace {
+
+namespace fs = std::filesystem;
+
+const sim::RobotModel& G1() {
+  static const sim::RobotModel model = sim::LoadMjcf(test::SourcePath("data/robots/g1/g1_29dof.xml"));
+  return model;
+}
+
+// 3 s of the standing pose with one arm joint swinging.
+sim::ReferenceClip Clip(const std::string& name, const std::string& joint, double amplitude) {
+  sim::VecX q = G1().ReferenceQpos();
+  for (const sim::Keyframe& k : G1().keyframes)
+    if (k.name == "stand") q = k.qpos;
+  const int a = G1().joints[G1().FindJoint(joint)].qpos_address;
+  sim::RowMatrix qpos(151, q.size());
+  for (int t = 0; t < qpos.rows(); ++t) {
+    qpos.row(t) = q.transpose();
+    qpos(t, a) += amplitude * std::sin(2.0 * std::numbers::pi * 0.5 * t / 50.0);
+  }
+  return sim::ReferenceClipFromQpos(G1(), qpos, 50.0, name);
+}
+
+// A training config in `dir` (the committed environment + a tiny [ppo] and [references]).
+std::string WriteConfig(const std::string& dir, int iterations) {
+  fs::create_directories(dir + "/refs");
+  retarget::WriteReferenceClipNpz(dir + "/refs/wave_left.npz", Clip("wave_left", "left_shoulder_pitch_joint", 0.4));
+  retarget::WriteReferenceClipNpz(dir + "/refs/wave_right.npz", Clip("wave_right", "right_shoulder_pitch_joint", 0.4));
+  std::ifstream in(test::SourcePath("data/tracker/g1_tracking.toml"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string relative = "model = \"../robots/g1/g1_29dof.xml\"";
+  text.replace(text.find(relative), relative.size(), "model = \"" + test::SourcePath("data/robots/g1/g1_29dof.xml") + "\"");
+  text += "\n[ppo]\nnum_envs = 8\nthreads = 2\nsteps_per_env = 16\niterations = " + std::to_string(iterations) +
+          "\nsave_every = 2\nactor_hidden = [32, 32]\ncritic_hidden = [32, 32]\n[references]\nmotions = \"refs\"\n";
+  const std::string path = dir + "/train.toml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+PpoSummary Train(const std::string& config, const std::string& run, int iterations, std::atomic<bool>* stop = nullptr,
+                 std::function<void(const PpoIteration&, int, double)> progress = nullptr) {
+  const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(config, {"ppo", "references"});
+  PpoConfig ppo = LoadPpoConfig(config);
+  ppo.iterations = iterations;
+  PpoRunOptions options;
+  options.run_dir = run;
+  options.seed = 5;
+  options.stop = stop;
+  options.progress = std::move(progress);
+  return TrainTracker(env, G1(), retarget::LoadReferencesFromConfig(config, G1()), ppo, options);
+}
+
+sim::VecX Act(const std::string& policy_file, int observation_size) {
+  TorchScriptPolicy policy(policy_file);
+  sim::VecX obs(observation_size), action;
+  for (int i = 0; i < observation_size; ++i) obs[i] = 0.1 * std::sin(0.3 * i);
+  policy.Act(obs, &action);
+  return action;
+}
+
+TEST(PpoTrainer, AStoppedAndResumedRunEndsWithTheWeightsOfOneStraightRun) {
+  const std::string dir = test::TempDir();
+  const std::string config = WriteConfig(dir, 4);
+  const PpoSummary straight = Train(config, dir + "/straight", 4);
+  ASSERT_EQ(straight.iterations_done, 4);
+  for (const char* f : {"state.bin", "policy.pt", "training_log.csv", "training_curves.svg"})
+    EXPECT_TRUE(fs::exists(dir + "/straight/" + f)) << f;
+  EXPECT_GT(straight.log.back().env_steps, 0);
+  EXPECT_TRUE(std::isfinite(straight.log.back().value_loss));
+
+  // Stop after iteration 1 (the flag is checked before every iteration), then resume to 4.
+  std::atomic<bool> stop{false};
+  const PpoSummary first = Train(config, dir + "/resumed", 4, &stop, [&](const PpoIteration& it, int, double) {
+    if (it.iteration == 1) stop = true;
+  });
+  EXPECT_TRUE(first.stopped);
+  EXPECT_EQ(first.iterations_done, 1);
+  const PpoSummary second = Train(config, dir + "/resumed", 4);
+  EXPECT_EQ(second.resumed_from, 1);
+  EXPECT_EQ(second.iterations_done, 4);
+  // The exported actors (normaliser + MLP) agree; 160 = the committed config's policy observation.
+  const sim::VecX a = Act(dir + "/straight/policy.pt", 160), b = Act(dir + "/resumed/policy.pt", 160);
+  ASSERT_EQ(a.size(), 29);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(straight.log.back().mean_step_reward, second.log.back().mean_step_reward);
+  EXPECT_EQ(straight.log.back().value_loss, second.log.back().value_loss);
+}
+
+TEST(PpoTrainer, BadPpoEntriesNameTheLine) {
+  const std::string dir = test::TempDir();
+  const std::string path = dir + "/bad.toml";
+  std::ofstream(path) << "[ppo]\nnum_envs = 0\n";
+  try {
+    LoadPpoConfig(path);
+    ADD_FAILURE() << "accepted num_envs = 0";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.toml:2: key 'ppo.num_envs': expected an integer >= 1"), std::string::npos) << e.what();
+  }
+  std::ofstream(path) << "[ppo]\nlearning_rat = 1e-3\n";
+  EXPECT_THROW(LoadPpoConfig(path), InputError);
+}
+
+}  // namespace
+}  // namespace rfb::tracker
