@@ -6,6 +6,6 @@ rfb_library(rfb_training DIRS training DEPS rfb_util nlohmann_json::nlohmann_jso
 if(RFB_WITH_TORCH)
   # The learned parts; their headers expose plain types, only their .cpp files include torch.
   rfb_library(rfb_evaluator DIRS evaluator DEPS rfb_motion rfb_training ${TORCH_LIBRARIES})
-  rfb_library(rfb_tracker DIRS tracker DEPS rfb_engines rfb_motion rfb_retarget rfb_training ${TORCH_LIBRARIES})
+  rfb_library(rfb_tracker DIRS tracker DEPS rfb_engines rfb_motion rfb_retarget rfb_metrics rfb_training ${TORCH_LIBRARIES})
   rfb_library(rfb_generator DIRS generator DEPS rfb_motion rfb_training ${TORCH_LIBRARIES})
 endif()

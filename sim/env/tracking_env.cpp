@@ -540,6 +540,7 @@ const StartSampler& TrackingEnv::sampler() const { return *impl_->sampler; }
 VecX TrackingEnv::action_scale() const { return impl_->action_scale; }
 bool TrackingEnv::active(int env) const { return impl_->worlds.at(env).active; }
 const Simulator& TrackingEnv::simulator(int env) const { return *impl_->worlds.at(env).sim; }
+const TrackingFrame& TrackingEnv::frame(int env) const { return impl_->worlds.at(env).frame; }
 double TrackingEnv::clip_time(int env) const { return impl_->worlds.at(env).clip_time; }
 int TrackingEnv::clip(int env) const { return impl_->worlds.at(env).clip; }
 

@@ -110,6 +110,9 @@ class TrackingEnv {
   std::string SaveState() const;
   void RestoreState(const std::string& bytes);
 
+  // The world's tracking frame after its last step or start (robot and reference bodies).
+  const TrackingFrame& frame(int env) const;
+
   // The world's current state (RobotModel layout) and reference clip time.
   const Simulator& simulator(int env) const;
   double clip_time(int env) const;

@@ -4,6 +4,12 @@
 //   [references] table, with its [ppo] settings; DIR defaults to runs/track/<config name>.
 //   Progress on stderr; Ctrl-C (SIGINT/SIGTERM) saves the state, exit 130, and the same command
 //   resumes exactly. --iterations overrides ppo.iterations (a larger number trains on).
+// rfb track eval --policy P --config C [--refs DIR] [--ids a,b] [--categories F] [--engine bullet|mujoco]
+//     [--sim-dt S] [--out DIR] [--threads T]
+//   plays every reference clip once from its first frame with the TorchScript policy P in the
+//   environment of C (no noise, pushes or randomisation) and prints success, E_mpjpe, E_mpkpe and
+//   the other tracking metrics, over all clips, the successful ones and per category; --out
+//   writes eval.json and eval.md. The clips: --refs, else the config's [references] table.
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -12,6 +18,9 @@
 #include "bench/cli/torch/training_cli.h"
 #include "methods/retarget/reference_library.h"
 #include "methods/tracker/ppo_trainer.h"
+#include "methods/tracker/torchscript_policy.h"
+#include "methods/tracker/tracking_evaluation.h"
+#include "sim/util/atomic_file.h"
 #include "sim/env/tracking_config.h"
 #include "sim/mjcf/mjcf_importer.h"
 #include "sim/util/error.h"
@@ -67,6 +76,41 @@ void RunTrain(const TrainArgs& args) {
               last ? last->success : 0.0, out.c_str());
 }
 
+struct EvalArgs {
+  std::string policy, config, refs, ids, categories, engine = "bullet", out;
+  double sim_dt = 0.0;
+  int threads = 2;
+};
+
+void RunEval(const EvalArgs& args) {
+  const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"});
+  const sim::RobotModel model = sim::LoadMjcf(env.model_file);
+  std::vector<std::string> ids;
+  for (size_t a = 0; a < args.ids.size();) {
+    const size_t b = args.ids.find(',', a);
+    ids.push_back(args.ids.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    a = b == std::string::npos ? args.ids.size() : b + 1;
+  }
+  std::vector<sim::ReferenceClip> clips = args.refs.empty() ? retarget::LoadReferencesFromConfig(args.config, model)
+                                                            : retarget::LoadReferenceLibrary(args.refs, model, ids, args.categories);
+  tracker::TrackingEvalOptions options;
+  options.engine = sim::ParseEngine(args.engine);
+  options.sim_dt = args.sim_dt;
+  options.threads = args.threads;
+  options.progress = [](int done, int total) { std::fprintf(stderr, "track eval: %d/%d clips\r", done, total); };
+  const tracker::TrackingEvalResult result = tracker::EvaluateTracker(
+      env, model, std::move(clips), [&] { return std::make_unique<tracker::TorchScriptPolicy>(args.policy); }, options);
+  std::fprintf(stderr, "\n");
+  const std::string md = tracker::TrackingEvalMarkdown(result, args.policy);
+  std::printf("%s", md.c_str());
+  if (!args.out.empty()) {
+    fs::create_directories(args.out);
+    WriteFileAtomically((fs::path(args.out) / "eval.json").string(), tracker::TrackingEvalJson(result, args.policy));
+    WriteFileAtomically((fs::path(args.out) / "eval.md").string(), md);
+    std::printf("-> %s/eval.json, eval.md\n", args.out.c_str());
+  }
+}
+
 void AddTrackCommands(CLI::App& app) {
   CLI::App* track = app.add_subcommand("track", LearnedCommandDescription("track"));
   track->require_subcommand(1);
@@ -78,6 +122,19 @@ void AddTrackCommands(CLI::App& app) {
   t->add_option("--iterations", train.iterations, "override ppo.iterations");
   t->add_flag("--no-resume", train.no_resume, "ignore an existing state in the run folder");
   t->callback([] { RunTrain(train); });
+
+  static EvalArgs eval;
+  CLI::App* e = track->add_subcommand("eval", "play every reference clip once with a policy and score the tracking");
+  e->add_option("--policy", eval.policy, "TorchScript policy (a run folder's policy.pt)")->required()->check(CLI::ExistingFile);
+  e->add_option("--config", eval.config, "the tracking environment (the training config)")->required()->check(CLI::ExistingFile);
+  e->add_option("--refs", eval.refs, "folder of reference .npz clips (default: the config's [references])");
+  e->add_option("--ids", eval.ids, "comma-separated clip ids of --refs");
+  e->add_option("--categories", eval.categories, "\"<id> <category>\" lines for --refs");
+  e->add_option("--engine", eval.engine, "bullet | mujoco")->capture_default_str();
+  e->add_option("--sim-dt", eval.sim_dt, "simulation step (s); the control step stays the config's (e.g. 0.002 -> decimation 10)");
+  e->add_option("--threads", eval.threads, "threads stepping the worlds")->capture_default_str();
+  e->add_option("--out", eval.out, "folder for eval.json and eval.md");
+  e->callback([] { RunEval(eval); });
 }
 
 const CommandRegistrar kRegisterTrack("track", &AddTrackCommands);

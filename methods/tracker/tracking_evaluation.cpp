@@ -1,0 +1,208 @@
+#include "methods/tracker/tracking_evaluation.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "sim/env/tracking_env.h"
+#include "sim/env/tracking_terms.h"
+#include "sim/util/error.h"
+
+namespace rfb::tracker {
+namespace {
+
+double Yaw(const sim::Quat& q) {
+  return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()), 1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
+}
+
+// Appends one frame of the world's tracking frame to the episode.
+void Record(const sim::TrackingFrame& f, metrics::TrackedEpisode* e) {
+  const Eigen::Index k = e->sim_joints.rows();
+  const Eigen::Index J = f.joint_pos.size(), B = static_cast<Eigen::Index>(f.robot_pos.size());
+  e->sim_joints.conservativeResize(k + 1, J);
+  e->ref_joints.conservativeResize(k + 1, J);
+  e->sim_bodies.conservativeResize(k + 1, 3 * B);
+  e->ref_bodies.conservativeResize(k + 1, 3 * B);
+  e->sim_anchor.conservativeResize(k + 1, 3);
+  e->ref_anchor.conservativeResize(k + 1, 3);
+  e->sim_anchor_yaw.conservativeResize(k + 1);
+  e->ref_anchor_yaw.conservativeResize(k + 1);
+  e->sim_joints.row(k) = f.joint_pos.transpose();
+  e->ref_joints.row(k) = f.ref_joint_pos.transpose();
+  for (Eigen::Index b = 0; b < B; ++b) {
+    e->sim_bodies.row(k).segment<3>(3 * b) = f.robot_pos[b].transpose();
+    e->ref_bodies.row(k).segment<3>(3 * b) = f.ref_pos[b].transpose();
+  }
+  e->sim_anchor.row(k) = f.robot_pos[f.anchor].transpose();
+  e->ref_anchor.row(k) = f.ref_pos[f.anchor].transpose();
+  e->sim_anchor_yaw[k] = Yaw(f.robot_quat[f.anchor]);
+  e->ref_anchor_yaw[k] = Yaw(f.ref_quat[f.anchor]);
+}
+
+double MeanBodyError(const sim::TrackingFrame& f) {
+  double sum = 0.0;
+  for (size_t b = 0; b < f.robot_pos.size(); ++b) sum += (f.robot_pos[b] - f.ref_pos[b]).norm();
+  return sum / static_cast<double>(f.robot_pos.size());
+}
+
+nlohmann::json MetricsJson(const metrics::TrackingMetrics& m) {
+  return {{"e_mpjpe_rad", m.e_mpjpe_rad}, {"e_mpkpe_m", m.e_mpkpe_m}, {"mpjpe_g_mm", m.mpjpe_g_mm}, {"mpjpe_l_mm", m.mpjpe_l_mm},
+          {"vel_error_mm_per_frame", m.vel_error_mm_per_frame}, {"accel_error_mm_per_frame2", m.accel_error_mm_per_frame2}};
+}
+
+nlohmann::json SummaryJson(const metrics::TrackingSummary& s) {
+  nlohmann::json j = {{"episodes", s.episodes}, {"successes", s.successes}, {"success_rate", s.success_rate}, {"all", MetricsJson(s.all)}};
+  j["successful"] = s.successful ? MetricsJson(*s.successful) : nlohmann::json(nullptr);
+  return j;
+}
+
+}  // namespace
+
+TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, const sim::RobotModel& model,
+                                   std::vector<sim::ReferenceClip> clips, const std::function<std::unique_ptr<sim::Policy>()>& make_policy,
+                                   const TrackingEvalOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  sim::TrackingEnvConfig config = env_config;
+  if (options.sim_dt > 0.0) {
+    const double control_dt = config.sim_dt * config.decimation;
+    const double steps = control_dt / options.sim_dt;
+    if (std::abs(steps - std::round(steps)) > 1e-6)
+      throw InputError("--sim-dt: the control step " + std::to_string(control_dt) + " s is not a whole number of " +
+                       std::to_string(options.sim_dt) + " s steps");
+    config.sim_dt = options.sim_dt;
+    config.decimation = static_cast<int>(std::lround(steps));
+  }
+  config.episode_seconds = 1e9;  // a clip plays to its end
+  const int total = static_cast<int>(clips.size());
+  sim::TrackingEnvOptions env_options;
+  env_options.num_envs = std::max(1, std::min(options.num_envs, total));
+  env_options.threads = options.threads;
+  env_options.engine = options.engine;
+  env_options.auto_reset = false;
+  env_options.randomize = false;
+  env_options.adaptive_sampling = false;
+  TrackingEvalResult result;
+  result.engine = options.engine;
+  result.sim_dt = config.sim_dt;
+  result.decimation = config.decimation;
+  std::vector<std::string> categories;
+  for (const sim::ReferenceClip& c : clips) {
+    result.clip_names.push_back(c.name);
+    categories.push_back(c.category);
+  }
+  sim::TrackingEnv env(config, model, std::move(clips), env_options);
+  const int N = env.num_envs();
+  std::vector<std::unique_ptr<sim::Policy>> policies;
+  for (int i = 0; i < N; ++i) policies.push_back(make_policy());
+  result.episodes.resize(total);
+  result.end_reasons.resize(total);
+  std::vector<int> clip_of(N, -1);
+  int next = 0, done = 0;
+  sim::TrackingStep step;
+  auto start_clip = [&](int world) {
+    if (next >= total) {
+      clip_of[world] = -1;
+      return;
+    }
+    clip_of[world] = next;
+    env.StartEpisode(world, next, 0.0, false, &step);
+    policies[world]->Reset();
+    metrics::TrackedEpisode& e = result.episodes[next];
+    e.reference_frames = static_cast<int>(std::floor(env.clips()[next].duration() / env.control_dt() + 1e-9)) + 1;
+    e.category = categories[next];
+    Record(env.frame(world), &e);
+    ++next;
+  };
+  for (int i = 0; i < N; ++i) start_clip(i);
+  sim::RowMatrix actions = sim::RowMatrix::Zero(N, env.action_size());
+  sim::VecX obs, action;
+  while (done < total) {
+    for (int i = 0; i < N; ++i) {
+      if (clip_of[i] < 0) continue;
+      obs = step.policy_observation.row(i).transpose();
+      policies[i]->Act(obs, &action);
+      if (action.size() != env.action_size())
+        throw InputError(policies[i]->Describe() + ": outputs " + std::to_string(action.size()) + " actions; the environment has " +
+                         std::to_string(env.action_size()) + " joints");
+      actions.row(i) = action.transpose();
+    }
+    env.Step(actions, &step);
+    for (int i = 0; i < N; ++i) {
+      const int c = clip_of[i];
+      if (c < 0) continue;
+      metrics::TrackedEpisode& e = result.episodes[c];
+      const bool finished = !env.active(i);
+      std::string reason;
+      if (finished) {
+        for (const sim::EpisodeEnd& end : step.episodes)
+          if (end.env == i) reason = end.reason, e.terminated = end.failed;
+      }
+      if (reason != "non_finite" && reason != "diverged") Record(env.frame(i), &e);
+      const bool phc_failed = e.sim_joints.rows() > metrics::kPhcGraceFrames && MeanBodyError(env.frame(i)) > metrics::kPhcFailureDistanceM;
+      if (finished || phc_failed) {
+        result.end_reasons[c] = finished ? reason : "phc_error";
+        ++done;
+        if (options.progress) options.progress(done, total);
+        start_clip(i);  // a world the env still holds active is simply restarted on the next clip
+      }
+    }
+  }
+  for (const metrics::TrackedEpisode& e : result.episodes) result.metrics.push_back(metrics::ComputeTrackingMetrics(e));
+  result.summary = metrics::SummariseTracking(result.metrics);
+  result.by_category = metrics::SummariseTrackingByCategory(result.episodes, result.metrics);
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::string TrackingEvalJson(const TrackingEvalResult& r, const std::string& policy) {
+  nlohmann::json j;
+  j["policy"] = policy;
+  j["engine"] = sim::ToString(r.engine);
+  j["sim_dt"] = r.sim_dt;
+  j["decimation"] = r.decimation;
+  j["summary"] = SummaryJson(r.summary);
+  nlohmann::json cats = nlohmann::json::object();
+  for (const auto& [category, s] : r.by_category) cats[category.empty() ? "(none)" : category] = SummaryJson(s);
+  j["by_category"] = cats;
+  nlohmann::json clips = nlohmann::json::array();
+  for (size_t i = 0; i < r.clip_names.size(); ++i) {
+    nlohmann::json c = MetricsJson(r.metrics[i]);
+    c["clip"] = r.clip_names[i];
+    c["category"] = r.episodes[i].category;
+    c["success"] = r.metrics[i].success;
+    c["frames"] = r.episodes[i].sim_joints.rows();
+    c["reference_frames"] = r.episodes[i].reference_frames;
+    c["end"] = r.end_reasons[i];
+    clips.push_back(c);
+  }
+  j["clips"] = clips;
+  j["wall_seconds"] = r.wall_seconds;
+  return j.dump(2) + "\n";
+}
+
+std::string TrackingEvalMarkdown(const TrackingEvalResult& r, const std::string& policy) {
+  std::string md = "# Tracking evaluation\n\n";
+  char line[512];
+  std::snprintf(line, sizeof(line), "Policy `%s`, %s at dt %.4g s x %d; every clip once from its first frame, no noise.\n\n",
+                policy.c_str(), sim::ToString(r.engine), r.sim_dt, r.decimation);
+  md += line;
+  md += "E_mpjpe: per-joint mean angle error (rad). E_mpkpe: 14 key bodies, reference re-anchored (m). "
+        "Success: PHC rule (mean body error > 0.5 m or a termination fails a clip).\n\n";
+  md += "| category | clips | Succ | E_mpjpe (rad) | E_mpkpe (m) | mpjpe_g (mm) | mpjpe_l (mm) |\n|---|---|---|---|---|---|---|\n";
+  auto row = [&](const std::string& name, const metrics::TrackingSummary& s) {
+    std::snprintf(line, sizeof(line), "| %s | %d | %.3f | %.4f | %.4f | %.1f | %.1f |\n", name.c_str(), s.episodes, s.success_rate,
+                  s.all.e_mpjpe_rad, s.all.e_mpkpe_m, s.all.mpjpe_g_mm, s.all.mpjpe_l_mm);
+    md += line;
+  };
+  row("**all**", r.summary);
+  for (const auto& [category, s] : r.by_category) row(category.empty() ? "(none)" : category, s);
+  if (r.summary.successful) {
+    std::snprintf(line, sizeof(line), "\nOver the %d successful clips: E_mpjpe %.4f rad, E_mpkpe %.4f m.\n", r.summary.successes,
+                  r.summary.successful->e_mpjpe_rad, r.summary.successful->e_mpkpe_m);
+    md += line;
+  }
+  return md;
+}
+
+}  // namespace rfb::tracker
