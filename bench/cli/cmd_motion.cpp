@@ -6,6 +6,9 @@
 //   1 problems found, 2 DIR is not a readable dataset directory
 // rfb corpus make [--clips N] [--seed S] [--realism R] [--threads T] --out DIR [--overwrite]
 //   the embedded default synthetic text-motion corpus (methods/motion/corpus.h)
+// rfb motion import-g1-csv FILE|DIR --fps F --out DIR [--model FILE] [--overwrite]
+//   Unitree LAFAN1-retargeting CSVs of the G1 (x y z qx qy qz qw q_1..q_29 per row) -> motion .npz
+//   reference clips at 50 fps (methods/retarget/reference_library.h), DIR/motions/<name>.npz
 // Progress goes to stderr (stage, i/N, rate, ETA), the summary to stdout.
 #include <algorithm>
 #include <chrono>
@@ -24,6 +27,9 @@
 #include "methods/motion/dataset.h"
 #include "methods/motion/features.h"
 #include "methods/motion/npy.h"
+#include "methods/retarget/reference_library.h"
+#include "sim/mjcf/mjcf_importer.h"
+#include "sim/util/project_file.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 
@@ -475,6 +481,47 @@ void RunMotionCheck(const CheckArgs& args) {
   if (!findings.errors.empty()) SetExitCode(1);
 }
 
+struct ImportCsvArgs {
+  std::string input, output, model;
+  double fps = 30.0;
+  bool overwrite = false;
+};
+
+void RunImportG1Csv(const ImportCsvArgs& args) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> files;
+  if (fs::is_directory(args.input)) {
+    for (const auto& e : fs::recursive_directory_iterator(args.input))
+      if (e.is_regular_file() && e.path().extension() == ".csv") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+  } else if (fs::is_regular_file(args.input)) {
+    files.push_back(args.input);
+  }
+  if (files.empty()) throw InputError(args.input + ": no .csv files");
+  if (fs::exists(args.output) && !args.overwrite) throw InputError(args.output + ": exists (pass --overwrite to replace it)");
+  const sim::RobotModel model = sim::LoadMjcf(args.model.empty() ? FindProjectFile("data/robots/g1/g1_29dof.xml") : args.model);
+  // Everything is read before anything is written, then written into a staging folder renamed
+  // into place: a bad file leaves no half-written output.
+  std::vector<sim::ReferenceClip> clips;
+  for (size_t i = 0; i < files.size(); ++i) {
+    clips.push_back(retarget::ImportG1Csv(files[i], args.fps, model));
+    std::fprintf(stderr, "import-g1-csv: %zu/%zu %s\n", i + 1, files.size(), files[i].c_str());
+  }
+  const std::string staging = args.output + ".staging";
+  fs::remove_all(staging);
+  fs::create_directories(staging + "/motions");
+  double seconds = 0.0, peak = 0.0;
+  for (const sim::ReferenceClip& clip : clips) {
+    retarget::WriteReferenceClipNpz(staging + "/motions/" + clip.name + ".npz", clip);
+    seconds += clip.duration();
+    peak = std::max(peak, sim::PeakJointSpeed(clip).speed);
+  }
+  fs::remove_all(args.output);
+  fs::rename(staging, args.output);
+  std::printf("import-g1-csv: %zu clips, %.1f s at 50 fps, peak joint speed %.1f rad/s -> %s/motions\n", clips.size(), seconds, peak,
+              args.output.c_str());
+}
+
 void AddMotionCommands(CLI::App& app) {
   auto* motion = app.add_subcommand("motion", "human motion data: import and conversion");
   motion->require_subcommand(1);
@@ -494,6 +541,15 @@ void AddMotionCommands(CLI::App& app) {
       ->capture_default_str();
   import_bvh->add_flag("--overwrite", import_args->overwrite, "replace an existing output directory");
   import_bvh->callback([import_args] { RunImportBvh(*import_args); });
+
+  auto csv_args = std::make_shared<ImportCsvArgs>();
+  auto* import_csv = motion->add_subcommand("import-g1-csv", "Unitree G1 retargeting CSVs -> motion .npz reference clips (50 fps)");
+  import_csv->add_option("input", csv_args->input, "a .csv file or a folder of them (searched recursively)")->required();
+  import_csv->add_option("--fps", csv_args->fps, "the files' frame rate (Unitree's LAFAN1 retargets: 30)")->capture_default_str();
+  import_csv->add_option("--out", csv_args->output, "output folder (clips in OUT/motions)")->required();
+  import_csv->add_option("--model", csv_args->model, "robot MJCF (default: the project's G1)");
+  import_csv->add_flag("--overwrite", csv_args->overwrite, "replace an existing output folder");
+  import_csv->callback([csv_args] { RunImportG1Csv(*csv_args); });
 
   auto check_args = std::make_shared<CheckArgs>();
   auto* check = motion->add_subcommand("check", "validate a HumanML3D-layout dataset directory (exit 1 on problems)");

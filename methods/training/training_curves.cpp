@@ -38,7 +38,7 @@ void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, c
       throw InputError("training curves: series '" + s.name + "' has " + std::to_string(s.values.size()) + " values for " +
                        std::to_string(x.size()) + " x values");
   columns = std::max(1, columns);
-  const int panel_w = 320, panel_h = 200, margin_l = 58, margin_r = 12, margin_t = 28, margin_b = 34, header = 34;
+  const int panel_w = 320, panel_h = 210, margin_l = 58, margin_r = 12, margin_t = 38, margin_b = 34, header = 34;
   const int rows = static_cast<int>((series.size() + columns - 1) / columns);
   const int width = columns * panel_w, height = header + std::max(1, rows) * panel_h;
   std::ostringstream svg;
@@ -92,7 +92,7 @@ void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, c
     }
     if (!points.empty()) svg << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"" << points << "\"/>\n";
     if (std::isfinite(last))
-      svg << "<text x=\"" << margin_l + pw << "\" y=\"18\" font-size=\"11\" text-anchor=\"end\" fill=\"#1f77b4\">last " << Number(last)
+      svg << "<text x=\"" << margin_l + pw << "\" y=\"32\" font-size=\"11\" text-anchor=\"end\" fill=\"#1f77b4\">last " << Number(last)
           << "</text>\n";
     svg << "</g>\n";
   }
