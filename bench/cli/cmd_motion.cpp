@@ -6,6 +6,10 @@
 //   1 problems found, 2 DIR is not a readable dataset directory
 // rfb corpus make [--clips N] [--seed S] [--realism R] [--threads T] --out DIR [--overwrite]
 //   the embedded default synthetic text-motion corpus (methods/motion/corpus.h)
+// rfb motion policy-split DATASET --out DIR [--seed S] [--test-fraction F]
+//   the tracker's clip split (methods/motion/dataset.h MakePolicySplit: index-0 clips, no mirrors,
+//   flat ground, no object captions, 8:2 per category) -> DIR/policy_train.txt, policy_test.txt
+//   (one id per line) and policy_excluded.txt ("<id> <reason>")
 // rfb motion import-g1-csv FILE|DIR --fps F --out DIR [--model FILE] [--overwrite]
 //   Unitree LAFAN1-retargeting CSVs of the G1 (x y z qx qy qz qw q_1..q_29 per row) -> motion .npz
 //   reference clips at 50 fps (methods/retarget/reference_library.h), DIR/motions/<name>.npz
@@ -481,6 +485,41 @@ void RunMotionCheck(const CheckArgs& args) {
   if (!findings.errors.empty()) SetExitCode(1);
 }
 
+struct PolicySplitArgs {
+  std::string dataset, output;
+  std::uint64_t seed = 0;
+  double test_fraction = 0.2;
+};
+
+void RunPolicySplit(const PolicySplitArgs& args) {
+  if (!(args.test_fraction > 0.0 && args.test_fraction < 1.0)) ThrowInputError("--test-fraction", 0, "expected a fraction in (0, 1)");
+  motion::LoadOptions load;
+  load.features = false;
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  motion::PolicySplitOptions options;
+  options.seed = args.seed;
+  options.test_fraction = args.test_fraction;
+  const motion::PolicySplit split = motion::MakePolicySplit(dataset, options);
+  std::filesystem::create_directories(args.output);
+  auto lines = [](const std::vector<std::string>& ids) {
+    std::string text;
+    for (const std::string& id : ids) text += id + "\n";
+    return text;
+  };
+  std::string excluded;
+  std::map<std::string, int> reasons;
+  for (const auto& [id, reason] : split.excluded) {
+    excluded += id + " " + reason + "\n";
+    ++reasons[reason];
+  }
+  WriteFileAtomically(args.output + "/policy_train.txt", lines(split.train));
+  WriteFileAtomically(args.output + "/policy_test.txt", lines(split.test));
+  WriteFileAtomically(args.output + "/policy_excluded.txt", excluded);
+  std::printf("policy-split: %zu train, %zu test, %zu excluded -> %s/policy_{train,test,excluded}.txt\n", split.train.size(),
+              split.test.size(), split.excluded.size(), args.output.c_str());
+  for (const auto& [reason, count] : reasons) std::printf("  excluded: %d %s\n", count, reason.c_str());
+}
+
 struct ImportCsvArgs {
   std::string input, output, model;
   double fps = 30.0;
@@ -541,6 +580,14 @@ void AddMotionCommands(CLI::App& app) {
       ->capture_default_str();
   import_bvh->add_flag("--overwrite", import_args->overwrite, "replace an existing output directory");
   import_bvh->callback([import_args] { RunImportBvh(*import_args); });
+
+  auto split_args = std::make_shared<PolicySplitArgs>();
+  auto* policy_split = motion->add_subcommand("policy-split", "the tracker's train/test clip split of a dataset");
+  policy_split->add_option("dataset", split_args->dataset, "HumanML3D-layout dataset directory")->required();
+  policy_split->add_option("--out", split_args->output, "folder for policy_train.txt, policy_test.txt, policy_excluded.txt")->required();
+  policy_split->add_option("--seed", split_args->seed, "seed of the per-category draw")->capture_default_str();
+  policy_split->add_option("--test-fraction", split_args->test_fraction, "share of each category held out")->capture_default_str();
+  policy_split->callback([split_args] { RunPolicySplit(*split_args); });
 
   auto csv_args = std::make_shared<ImportCsvArgs>();
   auto* import_csv = motion->add_subcommand("import-g1-csv", "Unitree G1 retargeting CSVs -> motion .npz reference clips (50 fps)");

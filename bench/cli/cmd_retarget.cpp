@@ -1,4 +1,4 @@
-// rfb retarget IN_DATASET --out DIR [--model FILE] [--ids a,b,...] [--clips N] [--velocity-limit]
+// rfb retarget IN_DATASET --out DIR [--model FILE] [--ids a,b,... | --ids-file FILE] [--clips N] [--velocity-limit]
 //     [--fps 50] [--report] [--overwrite]
 //   every clip of a HumanML3D-layout dataset -> a G1 reference motion (methods/retarget):
 //     DIR/retarget.json          the settings (a rerun with other settings is refused)
@@ -38,7 +38,7 @@ using nlohmann::json;
 constexpr const char* kDefaultModel = "data/robots/g1/g1_29dof.xml";
 
 struct RetargetArgs {
-  std::string input, output, model = kDefaultModel, ids;
+  std::string input, output, model = kDefaultModel, ids, ids_file;
   int clips = 0;
   double fps = 50.0;
   bool velocity_limit = false, report = false, overwrite = false;
@@ -248,6 +248,13 @@ void RunRetarget(const RetargetArgs& args) {
   motion::LoadOptions list_options;
   list_options.features = list_options.joints = list_options.captions = false;
   list_options.ids = SplitIds(args.ids);
+  if (!args.ids_file.empty()) {  // one id per line, as HumanML3D's split files
+    std::ifstream in(args.ids_file);
+    if (!in) ThrowInputError(args.ids_file, 0, "cannot read the id list");
+    for (std::string id; std::getline(in, id);)
+      if (!id.empty() && id.find_first_not_of(" \t\r") != std::string::npos) list_options.ids.push_back(id.substr(0, id.find_last_not_of(" \t\r") + 1));
+    if (list_options.ids.empty()) ThrowInputError(args.ids_file, 0, "lists no clip ids");
+  }
   const motion::Dataset listing = motion::LoadHumanML3D(args.input, list_options);
   std::vector<std::string> ids;
   for (const motion::MotionClip& clip : listing.clips) ids.push_back(clip.id);
@@ -352,6 +359,7 @@ void AddRetargetCommands(CLI::App& app) {
   cmd->add_option("--out", args->output, "output directory (resumed when it exists)")->required();
   cmd->add_option("--model", args->model, "G1 MJCF with the keypoint and sole sites")->capture_default_str();
   cmd->add_option("--ids", args->ids, "comma-separated clip ids (default: all)");
+  cmd->add_option("--ids-file", args->ids_file, "a file of clip ids, one per line (e.g. rfb motion policy-split's policy_train.txt)");
   cmd->add_option("--clips", args->clips, "at most this many clips (0 = all)")->capture_default_str();
   cmd->add_option("--fps", args->fps, "output frame rate")->capture_default_str();
   cmd->add_flag("--velocity-limit", args->velocity_limit, "limit joint speeds to 3 pi rad/s");

@@ -128,11 +128,19 @@ std::vector<sim::ReferenceClip> LoadReferencesFromConfig(const std::string& conf
   std::string motions, categories;
   std::vector<std::string> ids;
   if (!r.String("motions", &motions)) throw InputError(r.WhereOf(*table, "motions") + ": expected the folder of reference clips");
+  std::string ids_file;
   r.Strings("ids", &ids);
+  r.String("ids_file", &ids_file);
   r.String("categories", &categories);
-  r.RejectUnknown({"motions", "ids", "categories"});
+  r.RejectUnknown({"motions", "ids", "ids_file", "categories"});
   const fs::path base = fs::path(config_path).parent_path();
   auto resolve = [&](const std::string& p) { return p.empty() || fs::path(p).is_absolute() ? p : (base / p).lexically_normal().string(); };
+  if (!ids_file.empty()) {  // one id per line
+    std::ifstream in(resolve(ids_file));
+    if (!in) throw InputError(r.WhereOf(*table, "ids_file") + ": cannot read " + resolve(ids_file));
+    for (std::string id; std::getline(in, id);)
+      if (id.find_first_not_of(" \t\r") != std::string::npos) ids.push_back(id.substr(0, id.find_last_not_of(" \t\r") + 1));
+  }
   return LoadReferenceLibrary(resolve(motions), model, ids, resolve(categories));
 }
 

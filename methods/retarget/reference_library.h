@@ -32,6 +32,7 @@ std::vector<sim::ReferenceClip> LoadReferenceLibrary(const std::string& dir, con
 //   [references]
 //   motions = "refs/"            # a folder of .npz clips (or an `rfb retarget` output), relative to the file
 //   ids = ["000001", ...]        # optional: these clips only
+//   ids_file = "policy_train.txt"  # optional: these clips only, one id per line
 //   categories = "categories.txt"  # optional
 // Throws InputError "file:line: key 'references.x': ..." for a missing table or a bad entry.
 std::vector<sim::ReferenceClip> LoadReferencesFromConfig(const std::string& config_path, const sim::RobotModel& model);

@@ -227,6 +227,24 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
   if (!in) throw InputError(path + ": cannot read the tracking config");
   std::stringstream text;
   text << in.rdbuf();
+  // A training config may name its environment file instead of holding its tables.
+  toml::table root;
+  try {
+    root = toml::parse(text.str(), path);
+  } catch (const toml::parse_error& e) {
+    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
+  }
+  if (root.get("environment")) {
+    TomlTableReader top(root, path, "");
+    std::string environment;
+    top.String("environment", &environment);
+    for (const std::string& other : other_tables) top.Get(other);
+    std::vector<std::string> known = other_tables;
+    known.push_back("environment");
+    top.RejectUnknown(known);
+    const fs::path file = fs::path(environment).is_absolute() ? fs::path(environment) : fs::path(path).parent_path() / environment;
+    return LoadTrackingEnvConfig(file.lexically_normal().string());
+  }
   return ParseTrackingEnvConfig(text.str(), path, other_tables);
 }
 

@@ -19,7 +19,9 @@
 //   [[termination]]  term, parameters
 //   [[event]]        term, mode ("startup" | "reset" | "interval"), interval_s = [min, max]
 //                    (interval events), parameters
-// Every error is an InputError "file:LINE: key '...': expected ...".
+// A training config may instead name the environment file: environment = "g1_tracking.toml"
+// (relative to it), beside its own tables. Every error is an InputError "file:LINE: key '...':
+// expected ...".
 #pragma once
 
 #include <limits>

@@ -89,6 +89,13 @@ TEST(TrackingConfig, TheCommittedConfigParses) {
   EXPECT_DOUBLE_EQ(c.events[1].interval_max_s, 3.0);
 }
 
+TEST(TrackingConfig, ATrainingConfigMayNameItsEnvironmentFile) {
+  const TrackingEnvConfig c = LoadTrackingEnvConfig(test::SourcePath("data/tracker/full_synthetic.toml"), {"ppo", "references"});
+  EXPECT_EQ(c.file, test::SourcePath("data/tracker/g1_tracking.toml"));
+  EXPECT_EQ(c.rewards.size(), 9u);
+  EXPECT_THROW(LoadTrackingEnvConfig(test::SourcePath("data/tracker/full_synthetic.toml")), InputError);  // [ppo] unknown there
+}
+
 void ExpectConfigError(const std::string& extra, const std::string& message) {
   try {
     ParseTrackingEnvConfig(ConfigText() + extra, "bad.toml");
