@@ -152,6 +152,11 @@ void WriteLog(const std::string& dir, const std::vector<PpoIteration>& log, cons
     csv << "\n";
   }
   WriteFileAtomically((fs::path(dir) / "training_log.csv").string(), csv.str());
+  if (!log.empty()) {  // the last iteration as JSON, for profiles' metrics
+    nlohmann::json summary = IterationJson(log.back());
+    summary["reward_names"] = reward_names;
+    WriteFileAtomically((fs::path(dir) / "training_summary.json").string(), summary.dump(2) + "\n");
+  }
 
   std::vector<double> x;
   std::vector<training::CurveSeries> series = {{"episode return", {}}, {"episode length (s)", {}}, {"success (no failure)", {}},

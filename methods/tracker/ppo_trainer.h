@@ -13,7 +13,7 @@
 //   policy.pt           the actor with its observation normaliser as one TorchScript module
 //                       (observation -> action), written with every state
 //   policy.toml         how to run it: the environment config, the action frame and scale
-//   training_log.csv    one row per iteration (see PpoIteration)
+//   training_log.csv    one row per iteration (see PpoIteration); training_summary.json the last one
 //   training_curves.svg return, episode length, success, each reward term, std, rates
 #pragma once
 

@@ -1,15 +1,18 @@
-// rfb track train CONFIG [--out DIR] [--seed S] [--iterations N] [--no-resume]
+// rfb track train CONFIG [--out DIR] [--seed S] [--iterations N] [--refs DIR [--categories F]]
+//     [--environment FILE] [--no-resume]
 //   trains the reference tracker with PPO (methods/tracker/ppo_trainer.h) in the tracking
 //   environment the config describes (sim/env/tracking_config.h), on the clips of its
 //   [references] table, with its [ppo] settings; DIR defaults to runs/track/<config name>.
 //   Progress on stderr; Ctrl-C (SIGINT/SIGTERM) saves the state, exit 130, and the same command
-//   resumes exactly. --iterations overrides ppo.iterations (a larger number trains on).
+//   resumes exactly. --iterations overrides ppo.iterations (a larger number trains on); --refs
+//   replaces the config's [references] (every clip of DIR); --environment the environment file.
 // rfb track eval --policy P --config C [--refs DIR] [--ids a,b] [--categories F] [--engine bullet|mujoco]
 //     [--sim-dt S] [--out DIR] [--threads T]
 //   plays every reference clip once from its first frame with the TorchScript policy P in the
 //   environment of C (no noise, pushes or randomisation) and prints success, E_mpjpe, E_mpkpe and
 //   the other tracking metrics, over all clips, the successful ones and per category; --out
 //   writes eval.json and eval.md. The clips: --refs, else the config's [references] table.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -31,18 +34,20 @@ namespace {
 namespace fs = std::filesystem;
 
 struct TrainArgs {
-  std::string config, out;
+  std::string config, out, refs, categories, environment;
   std::uint64_t seed = 0;
   int iterations = 0;
   bool no_resume = false;
 };
 
 void RunTrain(const TrainArgs& args) {
-  const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"});
+  const sim::TrackingEnvConfig env = args.environment.empty() ? sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"})
+                                                              : sim::LoadTrackingEnvConfig(args.environment);
   tracker::PpoConfig ppo = tracker::LoadPpoConfig(args.config);
   if (args.iterations > 0) ppo.iterations = args.iterations;
   const sim::RobotModel model = sim::LoadMjcf(env.model_file);
-  std::vector<sim::ReferenceClip> clips = retarget::LoadReferencesFromConfig(args.config, model);
+  std::vector<sim::ReferenceClip> clips = args.refs.empty() ? retarget::LoadReferencesFromConfig(args.config, model)
+                                                            : retarget::LoadReferenceLibrary(args.refs, model, {}, args.categories);
   const std::string out = args.out.empty() ? (fs::path("runs/track") / fs::path(args.config).stem()).string() : args.out;
   std::fprintf(stderr, "track train: %zu reference clips, %d worlds on %d threads, %d x %d steps per iteration, %d iterations -> %s\n",
                clips.size(), ppo.num_envs, ppo.threads, ppo.num_envs, ppo.steps_per_env, ppo.iterations, out.c_str());
@@ -97,10 +102,11 @@ void RunEval(const EvalArgs& args) {
   options.engine = sim::ParseEngine(args.engine);
   options.sim_dt = args.sim_dt;
   options.threads = args.threads;
-  options.progress = [](int done, int total) { std::fprintf(stderr, "track eval: %d/%d clips\r", done, total); };
+  options.progress = [](int done, int total) {
+    if (done == total || done % std::max(1, total / 10) == 0) std::fprintf(stderr, "track eval: %d/%d clips\n", done, total);
+  };
   const tracker::TrackingEvalResult result = tracker::EvaluateTracker(
       env, model, std::move(clips), [&] { return std::make_unique<tracker::TorchScriptPolicy>(args.policy); }, options);
-  std::fprintf(stderr, "\n");
   const std::string md = tracker::TrackingEvalMarkdown(result, args.policy);
   std::printf("%s", md.c_str());
   if (!args.out.empty()) {
@@ -120,6 +126,9 @@ void AddTrackCommands(CLI::App& app) {
   t->add_option("--out", train.out, "run folder (default runs/track/<config name>)");
   t->add_option("--seed", train.seed, "seed (same seed -> same run)")->capture_default_str();
   t->add_option("--iterations", train.iterations, "override ppo.iterations");
+  t->add_option("--refs", train.refs, "folder of reference .npz clips, instead of the config's [references]");
+  t->add_option("--categories", train.categories, "\"<id> <category>\" lines for --refs");
+  t->add_option("--environment", train.environment, "the environment file, instead of the config's");
   t->add_flag("--no-resume", train.no_resume, "ignore an existing state in the run folder");
   t->callback([] { RunTrain(train); });
 
