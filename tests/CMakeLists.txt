@@ -34,7 +34,7 @@ if(RFB_BUILD_TESTS)
   rfb_test_binary(test_retarget retarget rfb_retarget rfb_sim rfb_motion rfb_metrics)
   if(RFB_WITH_TORCH)  # the learned parts: one binary each, since every torch translation unit is slow
     rfb_test_binary(test_evaluator evaluator rfb_tables_torch rfb_evaluator rfb_motion rfb_metrics)
-    rfb_test_binary(test_policy policy rfb_tracker rfb_retarget rfb_engines rfb_sim)
+    rfb_test_binary(test_policy policy rfb_tracker rfb_ppopt rfb_retarget rfb_engines rfb_sim)
     rfb_test_binary(test_generator generator rfb_generator rfb_motion)
   endif()
   # The layer rules of DESIGN.md on every include; and the check itself, shown failing on a tree

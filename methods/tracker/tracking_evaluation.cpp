@@ -16,8 +16,11 @@ double Yaw(const sim::Quat& q) {
   return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()), 1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
 }
 
-// Appends one frame of the world's tracking frame to the episode.
-void Record(const sim::TrackingFrame& f, metrics::TrackedEpisode* e) {
+// Appends one frame of the world's tracking frame to the episode and its feet.
+void Record(const sim::TrackingFrame& f, metrics::TrackedEpisode* e, metrics::PointTrajectories* feet) {
+  const Eigen::Index row = feet->rows(), nf = static_cast<Eigen::Index>(f.foot_pos.size());
+  feet->conservativeResize(row + 1, 3 * nf);
+  for (Eigen::Index k = 0; k < nf; ++k) feet->row(row).segment<3>(3 * k) = f.foot_pos[k].transpose();
   const Eigen::Index k = e->sim_joints.rows();
   const Eigen::Index J = f.joint_pos.size(), B = static_cast<Eigen::Index>(f.robot_pos.size());
   e->sim_joints.conservativeResize(k + 1, J);
@@ -97,6 +100,7 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
   for (int i = 0; i < N; ++i) policies.push_back(make_policy());
   result.episodes.resize(total);
   result.end_reasons.resize(total);
+  result.feet.resize(total);
   std::vector<int> clip_of(N, -1);
   int next = 0, done = 0;
   sim::TrackingStep step;
@@ -111,7 +115,7 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
     metrics::TrackedEpisode& e = result.episodes[next];
     e.reference_frames = static_cast<int>(std::floor(env.clips()[next].duration() / env.control_dt() + 1e-9)) + 1;
     e.category = categories[next];
-    Record(env.frame(world), &e);
+    Record(env.frame(world), &e, &result.feet[next]);
     ++next;
   };
   for (int i = 0; i < N; ++i) start_clip(i);
@@ -138,7 +142,7 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
         for (const sim::EpisodeEnd& end : step.episodes)
           if (end.env == i) reason = end.reason, e.terminated = end.failed;
       }
-      if (reason != "non_finite" && reason != "diverged") Record(env.frame(i), &e);
+      if (reason != "non_finite" && reason != "diverged") Record(env.frame(i), &e, &result.feet[c]);
       const bool phc_failed = e.sim_joints.rows() > metrics::kPhcGraceFrames && MeanBodyError(env.frame(i)) > metrics::kPhcFailureDistanceM;
       if (finished || phc_failed) {
         result.end_reasons[c] = finished ? reason : "phc_error";
@@ -150,6 +154,17 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
   }
   for (const metrics::TrackedEpisode& e : result.episodes) result.metrics.push_back(metrics::ComputeTrackingMetrics(e));
   result.summary = metrics::SummariseTracking(result.metrics);
+  std::vector<metrics::ClipArtifacts> pooled;
+  for (const metrics::PointTrajectories& feet : result.feet) {
+    std::vector<int> points;
+    for (int k = 0; k < feet.cols() / 3; ++k) points.push_back(k);
+    metrics::PhysicsArtifactOptions artifact_options;
+    artifact_options.feet = metrics::SolePointsZUp(points);
+    const metrics::PhysicsArtifacts a = points.empty() ? metrics::PhysicsArtifacts() : metrics::ComputePhysicsArtifacts(feet, artifact_options);
+    result.artifacts.push_back(a);
+    pooled.push_back({a, static_cast<int>(feet.rows())});
+  }
+  result.pooled_artifacts = metrics::PoolArtifacts(pooled);
   result.by_category = metrics::SummariseTrackingByCategory(result.episodes, result.metrics);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
@@ -162,6 +177,8 @@ std::string TrackingEvalJson(const TrackingEvalResult& r, const std::string& pol
   j["sim_dt"] = r.sim_dt;
   j["decimation"] = r.decimation;
   j["summary"] = SummaryJson(r.summary);
+  j["feet"] = {{"penetrate_mm", r.pooled_artifacts.penetrate_mm}, {"float_mm", r.pooled_artifacts.float_mm},
+               {"skate_mm_per_step", r.pooled_artifacts.skate_mm}};
   nlohmann::json cats = nlohmann::json::object();
   for (const auto& [category, s] : r.by_category) cats[category.empty() ? "(none)" : category] = SummaryJson(s);
   j["by_category"] = cats;
@@ -174,6 +191,8 @@ std::string TrackingEvalJson(const TrackingEvalResult& r, const std::string& pol
     c["frames"] = r.episodes[i].sim_joints.rows();
     c["reference_frames"] = r.episodes[i].reference_frames;
     c["end"] = r.end_reasons[i];
+    c["feet"] = {{"penetrate_mm", r.artifacts[i].penetrate_mm}, {"float_mm", r.artifacts[i].float_mm},
+                 {"skate_mm_per_step", r.artifacts[i].skate_mm}};
     clips.push_back(c);
   }
   j["clips"] = clips;
@@ -197,6 +216,11 @@ std::string TrackingEvalMarkdown(const TrackingEvalResult& r, const std::string&
   };
   row("**all**", r.summary);
   for (const auto& [category, s] : r.by_category) row(category.empty() ? "(none)" : category, s);
+  std::snprintf(line, sizeof(line),
+                "\nExecuted feet (a point per foot: its sole sites' centre at the lowest site's height; every frame of every clip pooled): Penetrate %.2f mm, Float %.2f mm, "
+                "Skate %.2f mm per 20 ms step. Penetrate of a resting sole is the contact solver's slack.\n",
+                r.pooled_artifacts.penetrate_mm, r.pooled_artifacts.float_mm, r.pooled_artifacts.skate_mm);
+  md += line;
   if (r.summary.successful) {
     std::snprintf(line, sizeof(line), "\nOver the %d successful clips: E_mpjpe %.4f rad, E_mpkpe %.4f m.\n", r.summary.successes,
                   r.summary.successful->e_mpjpe_rad, r.summary.successful->e_mpkpe_m);

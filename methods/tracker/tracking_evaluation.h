@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/metrics/physics_artifacts.h"
 #include "bench/metrics/tracking_metrics.h"
 #include "sim/env/policy_episode.h"
 #include "sim/env/reference_clip.h"
@@ -31,6 +32,11 @@ struct TrackingEvalResult {
   std::vector<metrics::TrackedEpisode> episodes;
   std::vector<metrics::TrackingMetrics> metrics;
   std::vector<std::string> end_reasons;  // per clip: "clip_end", a termination term, "phc_error"
+  // The executed feet (a point per foot: its sole sites' centre at the lowest site's height, frames x 3 feet) and their Penetrate /
+  // Float / Skate (bench/metrics, mm; Skate per 20 ms control step), per clip and pooled.
+  std::vector<metrics::PointTrajectories> feet;
+  std::vector<metrics::PhysicsArtifacts> artifacts;
+  metrics::PhysicsArtifacts pooled_artifacts;
   metrics::TrackingSummary summary;
   std::map<std::string, metrics::TrackingSummary> by_category;
   sim::Engine engine = sim::Engine::kBullet;

@@ -116,7 +116,8 @@ TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::str
     if (!r.Strings("tracked", &c.tracked_bodies)) throw InputError(path + ": key 'bodies.tracked': expected an array of body names");
     r.Strings("end_effectors", &c.end_effectors);
     r.Strings("allowed_contacts", &c.allowed_contacts);
-    r.RejectUnknown({"tracked", "end_effectors", "allowed_contacts"});
+    r.Strings("sole_sites", &c.sole_sites);
+    r.RejectUnknown({"tracked", "end_effectors", "allowed_contacts", "sole_sites"});
   }
   if (const toml::table* action = top.Table("action")) {
     TomlTableReader r(*action, path, "action", &c.where);

@@ -7,7 +7,8 @@
 //   model = "../robots/g1/g1_29dof.xml"
 //   [env]      sim_dt 0.005, decimation 4, episode_seconds 10, anchor_body "torso_link",
 //              soft_limit_factor 0.9 (soft limits: the middle 90% of each joint's range)
-//   [bodies]   tracked = [14 body names], end_effectors = [...], allowed_contacts = [...]
+//   [bodies]   tracked = [14 body names], end_effectors = [...], allowed_contacts = [...],
+//              sole_sites = [...] (the feet for the plausibility terms: sites grouped by body)
 //   [action]   offset = "reference" (target = reference + scale a) | "default" (default pose +
 //              scale a); scale_factor 0.25 (scale = factor * effort limit / kp); clip (none)
 //   [pd]       natural_frequency_hz 10, damping_ratio 2 (the armature recipe, REFERENCES.md §4)
@@ -69,6 +70,7 @@ struct TrackingEnvConfig {
   std::string anchor_body = "torso_link";
   double soft_limit_factor = 0.9;
   std::vector<std::string> tracked_bodies, end_effectors, allowed_contacts;
+  std::vector<std::string> sole_sites;  // model sites on the soles; grouped by body into feet
   std::string action_offset = "reference";  // "reference" | "default"
   double action_scale_factor = 0.25;
   double action_clip = std::numeric_limits<double>::infinity();

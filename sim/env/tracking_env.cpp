@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <limits>
 
 #include "sim/control/pd_control.h"
 #include "sim/util/error.h"
@@ -125,6 +126,11 @@ struct TrackingEnv::Impl {
   std::vector<ClipBinding> bindings;
   TrackingEnvOptions options;
   std::vector<int> tracked_model_bodies;  // model body per tracked body
+  struct Foot {
+    int body = -1;                     // model body
+    std::vector<Vec3> sites;           // sole sites in the body frame
+  };
+  std::vector<Foot> feet;
   int anchor = 0;
   std::vector<int> end_effectors;
   std::vector<char> contact_allowed;
@@ -181,6 +187,13 @@ void TrackingEnv::Impl::Build() {
       throw InputError(file + ": key 'bodies.end_effectors': '" + name + "' must be one of bodies.tracked");
     end_effectors.push_back(static_cast<int>(it - config.tracked_bodies.begin()));
   }
+  for (const std::string& name : config.sole_sites) {
+    const auto site = std::find_if(model.sites.begin(), model.sites.end(), [&](const Site& x) { return x.name == name; });
+    if (site == model.sites.end()) throw InputError(file + ": key 'bodies.sole_sites': the model has no site '" + name + "'");
+    auto foot = std::find_if(feet.begin(), feet.end(), [&](const Foot& f) { return f.body == site->body; });
+    if (foot == feet.end()) foot = feet.insert(feet.end(), Foot{site->body, {}});
+    foot->sites.push_back(site->pos);
+  }
   contact_allowed.assign(model.bodies.size(), 0);
   for (const std::string& name : config.allowed_contacts) contact_allowed[model_body(name, "bodies.allowed_contacts")] = 1;
 
@@ -227,6 +240,11 @@ void TrackingEnv::Impl::Build() {
     const int root = c.FindBody(model.bodies[root_body].name);
     if (root < 0) throw InputError(c.source + ": the reference has no root body '" + model.bodies[root_body].name + "'");
     b.bodies.push_back(root);
+    for (const Foot& foot : feet) {
+      const int k = c.FindBody(model.bodies[foot.body].name);
+      if (k < 0) throw InputError(c.source + ": the reference has no foot body '" + model.bodies[foot.body].name + "'");
+      b.bodies.push_back(k);
+    }
     for (const std::string& name : joint_names) {
       const int k = c.FindJoint(name);
       if (k < 0) throw InputError(c.source + ": the reference has no joint '" + name + "'");
@@ -359,6 +377,30 @@ void TrackingEnv::Impl::UpdateFrame(World& w) {
   f.contact_force = VecX::Zero(static_cast<Eigen::Index>(model.bodies.size()));
   for (const GroundContact& c : w.sim->ground_contacts())
     if (c.body >= 0 && c.body < f.contact_force.size()) f.contact_force[c.body] += c.normal_force;
+  // Feet: the lowest sole site of each, robot and reference.
+  f.previous_foot_pos = f.foot_pos;
+  f.previous_foot_contact = f.foot_contact;
+  f.foot_pos.resize(feet.size());
+  f.foot_contact.resize(feet.size());
+  f.ref_foot_contact.resize(feet.size());
+  for (size_t k = 0; k < feet.size(); ++k) {
+    const BodyState s = w.sim->body_state(feet[k].body);
+    const Vec3& ref_pos = w.sample.body_pos[nb + 1 + k];
+    const Quat& ref_quat = w.sample.body_quat[nb + 1 + k];
+    double ref_lowest = std::numeric_limits<double>::infinity();
+    // Horizontally the sites' centre (a point fixed on the foot, so that rocking from heel to
+    // toe is no slide), vertically the lowest site.
+    Vec3 point(0.0, 0.0, std::numeric_limits<double>::infinity());
+    for (const Vec3& site : feet[k].sites) {
+      const Vec3 p = s.pos + s.quat * site;
+      point.head<2>() += p.head<2>() / static_cast<double>(feet[k].sites.size());
+      point.z() = std::min(point.z(), p.z());
+      ref_lowest = std::min(ref_lowest, (ref_pos + ref_quat * site).z());
+    }
+    f.foot_pos[k] = point;
+    f.foot_contact[k] = f.contact_force[feet[k].body] > 1.0;
+    f.ref_foot_contact[k] = ref_lowest < 0.02;
+  }
   w.reference.joint_pos = f.ref_joint_pos;
   w.reference.joint_vel = f.ref_joint_vel;
   w.context.qpos = qpos;
@@ -382,7 +424,7 @@ void TrackingEnv::Impl::StartWorld(World& w, int clip, double time, bool with_ev
   SampleReferenceClip(clips[clip], w.clip_time, binding.bodies, &w.sample);
   VecX qpos = model.ReferenceQpos();
   VecX qvel = VecX::Zero(model.nv());
-  const size_t root = binding.bodies.size() - 1;
+  const size_t root = tracked_model_bodies.size();  // the sample's bodies: tracked, root, feet
   const Quat root_quat = w.sample.body_quat[root].normalized();
   qpos.segment<3>(root_qpos) = w.sample.body_pos[root];
   qpos.segment<4>(root_qpos + 3) << root_quat.w(), root_quat.x(), root_quat.y(), root_quat.z();
@@ -414,6 +456,8 @@ void TrackingEnv::Impl::StartWorld(World& w, int clip, double time, bool with_ev
   for (const ResolvedEvent& e : interval_events)
     w.next_interval.push_back(w.rng.Uniform(e.config.interval_min_s, e.config.interval_max_s));
   UpdateFrame(w);
+  w.frame.previous_foot_pos = w.frame.foot_pos;  // no step before the first
+  w.frame.previous_foot_contact = w.frame.foot_contact;
 }
 
 void TrackingEnv::Impl::Observe(World& w, TrackingStep* out, int row, bool critic_into_final) {
@@ -566,6 +610,8 @@ std::string TrackingEnv::SaveState() const {
     out.Put<std::uint8_t>(w.active);
     out.PutVector(w.frame.action);
     out.PutVector(w.frame.last_action);
+    for (const Vec3& p : w.frame.foot_pos) out.PutVector(p);
+    for (char c : w.frame.foot_contact) out.Put<std::uint8_t>(c);
     out.Put<std::int64_t>(static_cast<std::int64_t>(w.delayed.size()));
     for (const VecX& a : w.delayed) out.PutVector(a);
     out.PutDoubles(w.next_interval);
@@ -600,6 +646,14 @@ void TrackingEnv::RestoreState(const std::string& bytes) {
     w.active = in.Get<std::uint8_t>() != 0;
     w.frame.action = in.GetVector();
     w.frame.last_action = in.GetVector();
+    std::vector<Vec3> foot_pos(m.feet.size());
+    std::vector<char> foot_contact(m.feet.size());
+    for (Vec3& p : foot_pos) {
+      const VecX v = in.GetVector();
+      if (v.size() != 3) ByteReader::Fail();
+      p = v;
+    }
+    for (char& c : foot_contact) c = static_cast<char>(in.Get<std::uint8_t>());
     w.delayed.resize(static_cast<size_t>(in.Get<std::int64_t>()));
     for (VecX& a : w.delayed) a = in.GetVector();
     w.next_interval = in.GetDoubles();
@@ -609,6 +663,8 @@ void TrackingEnv::RestoreState(const std::string& bytes) {
     w.done = w.failed = false;
     w.reason.clear();
     w.sim->RestoreState(s);
+    w.frame.foot_pos = foot_pos;  // UpdateFrame moves them to previous_*
+    w.frame.foot_contact = foot_contact;
     m.UpdateFrame(w);
   }
   StartSampler::Levels levels;

@@ -61,6 +61,11 @@ struct TrackingFrame {
   VecX action, last_action;            // this step's policy output and the one before
   VecX contact_force;                  // per RobotModel body: ground normal force, N
   std::vector<char> contact_allowed;   // per RobotModel body
+  // Feet (bodies.sole_sites grouped by body, config order): a point per foot at the centre of
+  // its sole sites horizontally and at the lowest of them vertically.
+  std::vector<Vec3> foot_pos, previous_foot_pos;           // robot, world (previous: last step)
+  std::vector<char> foot_contact, previous_foot_contact;   // robot: ground force on the foot > 1 N
+  std::vector<char> ref_foot_contact;  // reference: its lowest sole site within 2 cm of the ground
 };
 
 // Fills ref_pos_anchored / ref_quat_anchored from ref_* and the robot anchor.

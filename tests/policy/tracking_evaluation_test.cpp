@@ -56,6 +56,11 @@ void ExpectShortSucceedsLongFails(const TrackingEvalResult& r) {
   EXPECT_EQ(r.end_reasons[0], "clip_end");
   EXPECT_EQ(r.episodes[0].sim_joints.rows(), 16);  // the start frame and 15 control steps
   EXPECT_LT(r.metrics[0].e_mpkpe_m, 0.05);
+  // Standing still for 0.3 s: the soles rest on the ground within the solver's slack, barely slide.
+  ASSERT_EQ(r.feet[0].cols(), 6);  // 2 feet
+  EXPECT_LT(r.artifacts[0].penetrate_mm, 5.0);
+  EXPECT_LT(r.artifacts[0].float_mm, 5.0);
+  EXPECT_LT(r.artifacts[0].skate_mm, 2.0);
   EXPECT_FALSE(r.metrics[1].success);
   EXPECT_NE(r.end_reasons[1], "clip_end");
   EXPECT_LT(r.episodes[1].sim_joints.rows(), 301);

@@ -19,6 +19,7 @@
 
 #include "bench/cli/commands.h"
 #include "bench/cli/torch/training_cli.h"
+#include "methods/ppopt/plausibility_rewards.h"
 #include "methods/retarget/reference_library.h"
 #include "methods/tracker/ppo_trainer.h"
 #include "methods/tracker/torchscript_policy.h"
@@ -41,6 +42,7 @@ struct TrainArgs {
 };
 
 void RunTrain(const TrainArgs& args) {
+  ppopt::RegisterPlausibilityRewardTerms();  // configs may name PP-Opt's foot_* terms
   const sim::TrackingEnvConfig env = args.environment.empty() ? sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"})
                                                               : sim::LoadTrackingEnvConfig(args.environment);
   tracker::PpoConfig ppo = tracker::LoadPpoConfig(args.config);
@@ -88,6 +90,7 @@ struct EvalArgs {
 };
 
 void RunEval(const EvalArgs& args) {
+  ppopt::RegisterPlausibilityRewardTerms();
   const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"});
   const sim::RobotModel model = sim::LoadMjcf(env.model_file);
   std::vector<std::string> ids;
