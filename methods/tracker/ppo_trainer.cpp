@@ -220,11 +220,15 @@ PpoConfig LoadPpoConfig(const std::string& path) {
   sizes("actor_hidden", &c.actor_hidden);
   sizes("critic_hidden", &c.critic_hidden);
   r.Positive("init_std", &c.init_std);
+  if (r.Positive("curriculum_start", &c.curriculum_start) && c.curriculum_start < 1.0)
+    r.Fail(*ppo->get("curriculum_start"), "curriculum_start", "expected a scale >= 1 (1 = no curriculum)");
+  integer("curriculum_iterations", &c.curriculum_iterations, 0);
   if (c.gamma > 1.0) r.Fail(*ppo->get("gamma"), "gamma", "expected a discount in (0, 1]");
   if (c.lambda > 1.0) r.Fail(*ppo->get("lambda"), "lambda", "expected a value in [0, 1]");
   r.RejectUnknown({"num_envs", "threads", "steps_per_env", "iterations", "save_every", "epochs", "minibatches", "learning_rate",
                    "adaptive_learning_rate", "desired_kl", "gamma", "lambda", "clip", "entropy_coef", "value_coef",
-                   "clip_value_loss", "max_grad_norm", "actor_hidden", "critic_hidden", "init_std"});
+                   "clip_value_loss", "max_grad_norm", "actor_hidden", "critic_hidden", "init_std", "curriculum_start",
+                   "curriculum_iterations"});
   return c;
 }
 
@@ -261,7 +265,7 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
   key.numbers = {static_cast<double>(options.seed), double(N), double(T), double(c.epochs), double(c.minibatches), c.learning_rate,
                  c.desired_kl, c.gamma, c.lambda, c.clip, c.entropy_coef, c.value_coef, c.max_grad_norm, c.init_std,
                  double(c.adaptive_learning_rate), double(c.clip_value_loss), double(P), double(C), double(A),
-                 double(env.clips().size())};
+                 double(env.clips().size()), c.curriculum_start, double(c.curriculum_iterations)};
   for (int h : c.actor_hidden) key.text += std::to_string(h) + ",";
   key.text += "|";
   for (int h : c.critic_hidden) key.text += std::to_string(h) + ",";
@@ -371,6 +375,10 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
   const double gamma = c.gamma;
   auto iterate = [&](int iteration, int) -> double {
     const auto collect_start = Clock::now();
+    if (c.curriculum_iterations > 0) {
+      const double progress = std::min(1.0, static_cast<double>(iteration) / c.curriculum_iterations);
+      env.SetTerminationScale(c.curriculum_start + (1.0 - c.curriculum_start) * progress);
+    }
     auto gen = at::detail::createCPUGenerator(BatchSeed(options.seed, iteration, -1));
     torch::Tensor obs_buf = torch::empty({T, N, P}), critic_buf = torch::empty({T, N, C}), act_buf = torch::empty({T, N, A});
     torch::Tensor logp_buf = torch::empty({T, N}), value_buf = torch::empty({T, N}), reward_buf = torch::empty({T, N}),

@@ -49,6 +49,10 @@ struct PpoConfig {
   std::vector<int> actor_hidden = {256, 256, 128};
   std::vector<int> critic_hidden = {256, 256, 128};
   double init_std = 0.3;               // residual actions around the reference need little noise
+  // Termination curriculum (ASAP): termination thresholds start at `curriculum_start` times the
+  // config's and shrink linearly to 1x over `curriculum_iterations` (1 / 0: none).
+  double curriculum_start = 1.0;
+  int curriculum_iterations = 0;
   std::string where;                   // the [ppo] table, for errors
 };
 

@@ -23,6 +23,7 @@ struct ResolvedReward {
 struct ResolvedTermination {
   const TerminationTermDefinition* definition;
   TermParameters parameters;
+  TermParameters configured;  // before any curriculum scale
 };
 struct ResolvedEvent {
   const EventTermDefinition* definition;
@@ -266,7 +267,7 @@ void TrackingEnv::Impl::Build() {
   for (const TerminationTermConfig& t : config.terminations) {
     const TerminationTermDefinition* d = FindTerminationTerm(t.term);
     if (!d) throw InputError(t.where + ": unknown termination term '" + t.term + "'");
-    terminations.push_back({d, WithDefaults(d->parameters, t.parameters)});
+    terminations.push_back({d, WithDefaults(d->parameters, t.parameters), WithDefaults(d->parameters, t.parameters)});
   }
   for (const EventTermConfig& e : config.events) {
     const EventTermDefinition* d = FindEventTerm(e.term);
@@ -587,6 +588,12 @@ const Simulator& TrackingEnv::simulator(int env) const { return *impl_->worlds.a
 const TrackingFrame& TrackingEnv::frame(int env) const { return impl_->worlds.at(env).frame; }
 double TrackingEnv::clip_time(int env) const { return impl_->worlds.at(env).clip_time; }
 int TrackingEnv::clip(int env) const { return impl_->worlds.at(env).clip; }
+
+void TrackingEnv::SetTerminationScale(double scale) {
+  if (!(scale > 0.0)) throw std::invalid_argument("SetTerminationScale: scale must be > 0");
+  for (ResolvedTermination& t : impl_->terminations)
+    if (t.configured.count("threshold")) t.parameters["threshold"] = t.configured.at("threshold") * scale;
+}
 
 std::string TrackingEnv::SaveState() const {
   const Impl& m = *impl_;

@@ -102,6 +102,10 @@ class TrackingEnv {
   void StartEpisode(int env, int clip, double time, bool reset_events, TrackingStep* out);
   bool active(int env) const;          // false once finished without auto_reset
 
+  // Multiplies the `threshold` of every termination term by `scale` (>= 1 loosens them): the
+  // trainer's termination curriculum (ASAP: start loose, tighten toward the config's values).
+  void SetTerminationScale(double scale);
+
   // Everything that changes while stepping (each world's engine state, episode clock, random
   // stream, delayed actions; the start sampler), as bytes: a trainer saves it with its own state
   // so that a resumed run continues bit-identically. RestoreState needs an environment built
