@@ -7,5 +7,7 @@ if(RFB_WITH_TORCH)
   # The learned parts; their headers expose plain types, only their .cpp files include torch.
   rfb_library(rfb_evaluator DIRS evaluator DEPS rfb_motion rfb_training ${TORCH_LIBRARIES})
   rfb_library(rfb_tracker DIRS tracker DEPS rfb_engines rfb_motion ${TORCH_LIBRARIES})
-  rfb_library(rfb_generator DIRS generator DEPS rfb_motion rfb_training ${TORCH_LIBRARIES})
+  # The generator reads the evaluator's word-vector files and records its training clips as the
+  # evaluator does (training_record.h); it shares no weights with it.
+  rfb_library(rfb_generator DIRS generator DEPS rfb_motion rfb_training rfb_evaluator ${TORCH_LIBRARIES})
 endif()

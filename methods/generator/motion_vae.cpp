@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "methods/generator/torch_support.h"
 #include "methods/training/resumable_training.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
@@ -28,42 +29,11 @@ namespace {
 constexpr std::int64_t kCheckpointFormat = 1;
 constexpr const char* kCheckpointKind = "motion_vae";
 
-torch::Tensor FromEigen(const Eigen::VectorXd& v) {
-  torch::Tensor t = torch::empty({static_cast<std::int64_t>(v.size())}, torch::kDouble);
-  std::copy_n(v.data(), v.size(), t.data_ptr<double>());
-  return t;
-}
-Eigen::VectorXd VectorFromTensor(const torch::Tensor& t) {
-  const torch::Tensor c = t.to(torch::kDouble).contiguous().view({-1});
-  Eigen::VectorXd v(c.size(0));
-  std::copy_n(c.data_ptr<double>(), c.size(0), v.data());
-  return v;
-}
-Eigen::MatrixXd MatrixFromTensor(const torch::Tensor& t) {
-  const torch::Tensor c = t.to(torch::kDouble).contiguous();
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(c.size(0), c.size(1));
-  std::copy_n(c.data_ptr<double>(), m.size(), m.data());
-  return m;
-}
-// Rows [begin, begin + rows) of a row-major double matrix as a float tensor (rows x cols).
-torch::Tensor RowsToTensor(const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>& m) {
-  torch::Tensor t = torch::empty({m.rows(), m.cols()}, torch::kFloat);
-  float* out = t.data_ptr<float>();
-  for (Eigen::Index r = 0; r < m.rows(); ++r)
-    for (Eigen::Index c = 0; c < m.cols(); ++c) *out++ = static_cast<float>(m(r, c));
-  return t;
-}
-
-// Sinusoidal positions (T x d), as in "Attention is all you need".
-torch::Tensor Positions(std::int64_t frames, std::int64_t d) {
-  const torch::Tensor position = torch::arange(frames, torch::kFloat).unsqueeze(1);
-  const torch::Tensor rate = torch::exp(torch::arange(0, d, 2, torch::kFloat) * (-std::log(10000.0) / static_cast<double>(d)));
-  torch::Tensor pe = torch::zeros({frames, d});
-  pe.index_put_({torch::indexing::Slice(), torch::indexing::Slice(0, torch::indexing::None, 2)}, torch::sin(position * rate));
-  pe.index_put_({torch::indexing::Slice(), torch::indexing::Slice(1, torch::indexing::None, 2)},
-                torch::cos(position * rate).index({torch::indexing::Slice(), torch::indexing::Slice(0, d / 2)}));
-  return pe;
-}
+using torch_support::FromEigen;
+using torch_support::MatrixFromTensor;
+using torch_support::Positions;
+using torch_support::RowsToTensor;
+using torch_support::VectorFromTensor;
 
 // recover_from_ric on (B, T, dim) features (de-normalised) -> (B, T, J, 3). Mirrors
 // motion::JointsFromFeatures: the half yaw of frame t is the sum of rows < t of column 0; the
@@ -311,20 +281,25 @@ std::string MotionVae::Describe() const { return impl_->description; }
 
 MotionVae MotionVae::Load(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) ThrowInputError(path, 0, "motion VAE checkpoint not found");
+  return FromCheckpointBytes(ReadFileToString(path), path);
+}
+
+MotionVae MotionVae::FromCheckpointBytes(const std::string& bytes, const std::string& name) {
   auto impl = std::make_unique<Impl>();
   torch::serialize::InputArchive archive;
   try {
-    archive.load_from(path);
+    std::istringstream in(bytes);
+    archive.load_from(in);
   } catch (const c10::Error& e) {
-    ThrowInputError(path, 0, std::string("not a torch archive: ") + e.what_without_backtrace());
+    ThrowInputError(name, 0, std::string("not a torch archive: ") + e.what_without_backtrace());
   }
-  impl->header = ReadHeader(archive, path);
+  impl->header = ReadHeader(archive, name);
   impl->net = VaeNet(impl->header.feature_dim, impl->header.config);
   torch::serialize::InputArchive model;
   archive.read("model", model);
   impl->net->load(model);
   impl->net->eval();
-  impl->description = "motion VAE " + path + " (" + impl->header.config.Text() + ", window " + std::to_string(impl->header.window) + ")";
+  impl->description = "motion VAE " + name + " (" + impl->header.config.Text() + ", window " + std::to_string(impl->header.window) + ")";
   return MotionVae(std::move(impl));
 }
 

@@ -91,6 +91,9 @@ class MotionVae {
  public:
   // Throws InputError for a missing file or one that is not a motion VAE checkpoint.
   static MotionVae Load(const std::string& path);
+  // The same from a checkpoint file's bytes (the motion generator's checkpoint embeds its VAE's);
+  // `name` stands for the file in messages.
+  static MotionVae FromCheckpointBytes(const std::string& bytes, const std::string& name);
 
   // Trains on the dataset's "train" split (features and Mean/Std needed) and writes the
   // checkpoint (config, window, mean/std, weights) to `out` atomically after every epoch.
