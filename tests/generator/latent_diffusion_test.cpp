@@ -1,0 +1,289 @@
+// The motion generator's latent diffusion: the caption words and their unknown ones, the DDIM
+// sampler against a step-by-step loop over the schedule, classifier-free guidance from one
+// batched forward, determinism, resuming, fine-tuning, and that the denoiser learns. Tiny
+// networks on a tiny captioned corpus, so that each test takes seconds.
+#include "methods/generator/latent_diffusion.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+
+#include "methods/evaluator/word_vectors.h"
+#include "methods/motion/corpus.h"
+#include "sim/util/error.h"
+#include "tests/test_support.h"
+
+namespace rfb::generator {
+namespace {
+
+const evaluator::WordVectors& Vectors() {
+  static const evaluator::WordVectors vectors =
+      evaluator::WordVectors::Load(test::SourcePath(evaluator::kDefaultWordVectors));
+  return vectors;
+}
+
+// 60 clips with captions (about 48 train), and a tiny VAE trained on them once per process.
+struct TinySetup {
+  std::string dir;
+  motion::Dataset dataset;
+  std::string vae;
+};
+const TinySetup& Tiny() {
+  static const TinySetup setup = [] {
+    TinySetup s;
+    s.dir = std::string(RFB_BINARY_DIR) + "/test_tmp/generator_diffusion." +
+            std::to_string(::getpid());  // per process (ctest runs tests concurrently)
+    std::filesystem::create_directories(s.dir);
+    motion::CorpusOptions options;
+    options.clips = 60;
+    options.seed = 6;
+    motion::WriteCorpus(s.dir + "/corpus", options, /*overwrite=*/true);
+    motion::LoadOptions load;
+    load.joints = false;
+    s.dataset = motion::LoadHumanML3D(s.dir + "/corpus", load);
+    VaeTrainOptions vae;
+    vae.epochs = 1;
+    vae.batch_size = 8;
+    vae.window = 32;
+    vae.learning_rate = 1e-3;
+    s.vae = s.dir + "/vae.ckpt";
+    MotionVae::Train(s.dataset, {32, 1, 2, 64, 8, 0.1}, vae, s.vae);
+    return s;
+  }();
+  return setup;
+}
+
+DenoiserConfig TinyConfig() {
+  DenoiserConfig c;
+  c.model_dim = 32;
+  c.layers = 2;
+  c.text_layers = 1;
+  c.heads = 2;
+  c.ff_dim = 64;
+  return c;
+}
+
+DiffusionTrainOptions TinyOptions(std::uint64_t seed, int epochs = 2) {
+  DiffusionTrainOptions o;
+  o.loop.epochs = epochs;
+  o.seed = seed;
+  o.batch_size = 8;
+  o.learning_rate = 1e-3;
+  return o;
+}
+
+DiffusionTrainSummary TrainTiny(const DiffusionTrainOptions& options, const std::string& out,
+                                const DenoiserConfig& config = TinyConfig()) {
+  return MotionGenerator::Train(Tiny().dataset, Tiny().vae, Vectors(), config, options, out);
+}
+
+// A few short samples (8 DDIM steps) of fixed seeds, stacked.
+Eigen::MatrixXd Probe(const MotionGenerator& mg) {
+  SamplingOptions sampling;
+  sampling.steps = 8;
+  const std::vector<Eigen::MatrixXd> samples =
+      mg.Sample({{"a person walks forward", 6, 1}, {"someone jumps", 4, 2}, {"", 5, 3}}, sampling);
+  Eigen::MatrixXd all(15, mg.vae().config().latent_dim);
+  all << samples[0], samples[1], samples[2];
+  return all;
+}
+
+TEST(CaptionWords, WordsAreLowerCasedPunctuationDroppedAndUnknownWordsListed) {
+  EXPECT_EQ(SplitCaptionWords("A person walks, then JUMPS!  "),
+            (std::vector<std::string>{"a", "person", "walks", "then", "jumps"}));
+  EXPECT_EQ(SplitCaptionWords("the person's 'arm'"), (std::vector<std::string>{"the", "person's", "arm"}));
+  const CaptionWords words = EmbedCaption("the person zorblaxes forward and zorblaxes back", Vectors());
+  ASSERT_EQ(words.words.size(), 7u);
+  EXPECT_EQ(words.unknown, std::vector<std::string>{"zorblaxes"}) << "listed once";
+  // "a" is not in the committed vectors (data/wordvec/README.md): reported like any other.
+  EXPECT_EQ(EmbedCaption("a person walks", Vectors()).unknown, std::vector<std::string>{"a"});
+  ASSERT_EQ(words.vectors.rows(), 7);
+  EXPECT_EQ(words.vectors.cols(), Vectors().dim());
+  EXPECT_EQ(words.vectors.row(2).squaredNorm(), 0.0f) << "the word vectors' fallback for an unknown word: zeros";
+  EXPECT_GT(words.vectors.row(1).squaredNorm(), 0.0f);
+  EXPECT_TRUE(words.vectors.row(1) == Vectors().Vector("person").transpose());
+  EXPECT_THROW(EmbedCaption("", Vectors()), InputError);
+  EXPECT_THROW(EmbedCaption("  ?! ", Vectors()), InputError);
+  // Tokens for texts/<id>.txt: lemma/POS where the grammar's lexicon knows the word.
+  const std::vector<motion::CaptionToken> tokens = TagCaptionWords({"a", "person", "zorblaxes"});
+  EXPECT_EQ(tokens[0].pos, "DET");
+  EXPECT_EQ(tokens[1].word, "person");
+  EXPECT_EQ(tokens[1].pos, "NOUN");
+  EXPECT_EQ(tokens[2].word, "zorblaxes");
+  EXPECT_EQ(tokens[2].pos, "X");
+}
+
+TEST(LatentDiffusion, CheckpointHoldsTheVaeTheLatentStatsAndTheTrainingLengths) {
+  const std::string dir = test::TempDir();
+  const DiffusionTrainSummary summary = TrainTiny(TinyOptions(1, 1), dir + "/mg.ckpt");
+  EXPECT_EQ(summary.epochs_done, 1);
+  EXPECT_GT(summary.clips, 30);
+  EXPECT_EQ(summary.captions, static_cast<int>(MotionGenerator::Load(dir + "/mg.ckpt", Vectors()).train_rows().size()));
+  const MotionGenerator mg = MotionGenerator::Load(dir + "/mg.ckpt", Vectors());
+  EXPECT_EQ(mg.vae().config().latent_dim, 8);
+  EXPECT_EQ(mg.latent_mean().size(), 8);
+  EXPECT_GT(mg.latent_std().minCoeff(), 0.0);
+  for (int rows : mg.train_rows()) {
+    EXPECT_GE(rows, kMinClipFrames / kFramesPerLatent);
+    EXPECT_LT(rows, kMaxClipFrames / kFramesPerLatent);
+  }
+  EXPECT_EQ(mg.trained_clips().size(), static_cast<size_t>(summary.clips));
+  // The VAE inside decodes as the file it came from.
+  const Eigen::MatrixXd z = Eigen::MatrixXd::Random(5, 8);
+  EXPECT_TRUE(mg.vae().Decode(z) == MotionVae::Load(Tiny().vae).Decode(z));
+  EXPECT_EQ(MotionGenerator::RowsForSeconds(10.0), 50);
+  EXPECT_THROW(MotionGenerator::RowsForSeconds(0.0), InputError);
+  // Other word vectors than the training ones are refused.
+  const evaluator::WordVectors other = evaluator::WordVectors::FromMap(100, {{"walk", std::vector<float>(100, 1.0f)}});
+  EXPECT_THROW(MotionGenerator::Load(dir + "/mg.ckpt", other), InputError);
+  EXPECT_THROW(MotionGenerator::Load(Tiny().vae, Vectors()), InputError) << "a VAE checkpoint is not a generator";
+  EXPECT_THROW(MotionGenerator::Load(dir + "/missing.ckpt", Vectors()), InputError);
+}
+
+TEST(LatentDiffusion, GuidanceFromOneBatchedForwardEqualsSeparateCondAndUncondForwards) {
+  const std::string dir = test::TempDir();
+  TrainTiny(TinyOptions(2, 1), dir + "/mg.ckpt");
+  const MotionGenerator mg = MotionGenerator::Load(dir + "/mg.ckpt", Vectors());
+  const Eigen::MatrixXd x = mg.InitialNoise(7, 42);
+  for (int t : {981, 500, 1}) {
+    const NoisyLatents cond{x, t, "a person walks forward slowly"}, uncond{x, t, ""};
+    const Eigen::MatrixXd eps_c = mg.PredictNoise({cond})[0], eps_u = mg.PredictNoise({uncond})[0];
+    const Eigen::MatrixXd separate = eps_u + kGuidanceScale * (eps_c - eps_u);
+    const Eigen::MatrixXd batched = mg.GuidedNoise(cond);
+    EXPECT_LT((batched - separate).cwiseAbs().maxCoeff(), 1e-4) << "t " << t;
+    EXPECT_GT((eps_c - eps_u).cwiseAbs().maxCoeff(), 1e-6) << "the text must change the prediction";
+    EXPECT_LT((mg.GuidedNoise(cond, 1.0) - eps_c).cwiseAbs().maxCoeff(), 1e-5);
+    EXPECT_LT((mg.GuidedNoise(cond, 0.0) - eps_u).cwiseAbs().maxCoeff(), 1e-5);
+  }
+  // A batch of inputs of different lengths and texts: each as if alone.
+  const NoisyLatents a{x, 300, "a person jumps"}, b{x.topRows(3), 700, "someone waves"};
+  const std::vector<Eigen::MatrixXd> both = mg.PredictNoise({a, b});
+  EXPECT_LT((both[0] - mg.PredictNoise({a})[0]).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LT((both[1] - mg.PredictNoise({b})[0]).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST(LatentDiffusion, SamplingIsDdimOverTheScheduleWithGuidance) {
+  const std::string dir = test::TempDir();
+  TrainTiny(TinyOptions(3, 1), dir + "/mg.ckpt");
+  const MotionGenerator mg = MotionGenerator::Load(dir + "/mg.ckpt", Vectors());
+  const NoiseSchedule schedule = NoiseSchedule::ScaledLinear(1000);
+  const std::string text = "a person walks in a circle";
+  for (int steps : {50, 10}) {
+    // The loop written out with the schedule's own functions.
+    Eigen::MatrixXd x = mg.InitialNoise(6, 9);
+    const std::vector<int> timesteps = DdimTimesteps(1000, steps);
+    ASSERT_EQ(static_cast<int>(timesteps.size()), steps);
+    for (size_t k = 0; k < timesteps.size(); ++k) {
+      const DdimStep step =
+          DdimStepCoefficients(schedule, timesteps[k], k + 1 < timesteps.size() ? timesteps[k + 1] : -1);
+      x = step.x_scale * x + step.eps_scale * mg.GuidedNoise({x, timesteps[k], text});
+    }
+    const Eigen::MatrixXd expected =
+        (x.array().rowwise() * mg.latent_std().transpose().array()).rowwise() + mg.latent_mean().transpose().array();
+    SamplingOptions options;
+    options.steps = steps;
+    const Eigen::MatrixXd sampled = mg.Sample({{text, 6, 9}}, options)[0];
+    ASSERT_EQ(sampled.rows(), 6);
+    EXPECT_LT((sampled - expected).cwiseAbs().maxCoeff(), 1e-3 * (1.0 + expected.cwiseAbs().maxCoeff()))
+        << steps << " steps";
+  }
+  EXPECT_THROW(mg.Sample({{"?!", 4, 1}}), InputError);
+  EXPECT_THROW(mg.Sample({{"a person walks", 0, 1}}), InputError);
+  SamplingOptions bad;
+  bad.steps = 0;
+  EXPECT_THROW(mg.Sample({{"a person walks", 4, 1}}, bad), InputError);
+}
+
+TEST(LatentDiffusion, SameSeedSameSamplesOtherSeedOtherSamples) {
+  const std::string dir = test::TempDir();
+  TrainTiny(TinyOptions(4), dir + "/a.ckpt");
+  TrainTiny(TinyOptions(4), dir + "/b.ckpt");
+  TrainTiny(TinyOptions(5), dir + "/c.ckpt");
+  const MotionGenerator a = MotionGenerator::Load(dir + "/a.ckpt", Vectors());
+  const Eigen::MatrixXd pa = Probe(a);
+  EXPECT_TRUE(pa == Probe(a)) << "sampling twice";
+  EXPECT_TRUE(pa == Probe(MotionGenerator::Load(dir + "/b.ckpt", Vectors()))) << "same training seed";
+  EXPECT_GT((pa - Probe(MotionGenerator::Load(dir + "/c.ckpt", Vectors()))).norm(), 1e-3);
+  EXPECT_TRUE(pa.allFinite());
+  // Another noise seed, another sample; the same seed in another batch, the same sample.
+  SamplingOptions sampling;
+  sampling.steps = 8;
+  const Eigen::MatrixXd s1 = a.Sample({{"a person walks forward", 6, 1}}, sampling)[0];
+  EXPECT_GT((s1 - a.Sample({{"a person walks forward", 6, 77}}, sampling)[0]).norm(), 1e-3);
+  EXPECT_LT((s1 - pa.topRows(6)).cwiseAbs().maxCoeff(), 1e-3 * (1.0 + s1.cwiseAbs().maxCoeff()));
+  EXPECT_EQ(a.DrawRows(11), a.DrawRows(11));
+}
+
+TEST(LatentDiffusion, InterruptedRunResumesToTheSameWeights) {
+  const std::string dir = test::TempDir();
+  TrainTiny(TinyOptions(7), dir + "/straight.ckpt");
+
+  std::atomic<bool> stop{false};
+  DiffusionTrainOptions options = TinyOptions(7);
+  options.loop.stop = &stop;
+  options.loop.progress_every = 1;
+  options.loop.progress = [&](int epoch, int, int batch, int, double, double) {
+    if (epoch == 1 && batch == 3) stop = true;  // mid-epoch: the state holds epoch and batch
+  };
+  const DiffusionTrainSummary first = TrainTiny(options, dir + "/resumed.ckpt");
+  EXPECT_TRUE(first.stopped);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/resumed.ckpt.state"));
+  stop = false;
+  options.loop.progress = nullptr;
+  const DiffusionTrainSummary second = TrainTiny(options, dir + "/resumed.ckpt");
+  EXPECT_FALSE(second.stopped);
+  EXPECT_EQ(second.resumed_epoch, 0);
+  EXPECT_EQ(second.resumed_batch, 3);
+  EXPECT_TRUE(Probe(MotionGenerator::Load(dir + "/straight.ckpt", Vectors())) ==
+              Probe(MotionGenerator::Load(dir + "/resumed.ckpt", Vectors())));
+
+  DiffusionTrainOptions other = TinyOptions(7, 3);
+  other.learning_rate = 5e-4;
+  EXPECT_THROW(TrainTiny(other, dir + "/resumed.ckpt"), InputError) << "another run's state is refused";
+}
+
+TEST(LatentDiffusion, DenoiserLossFallsOnATinyOverfitSet) {
+  const std::string dir = test::TempDir();
+  DiffusionTrainOptions options = TinyOptions(8, 1);
+  options.batch_size = 4;
+  options.learning_rate = 2e-3;
+  const DiffusionTrainSummary one = TrainTiny(options, dir + "/mg.ckpt");
+  options.loop.epochs = 12;
+  const DiffusionTrainSummary more = TrainTiny(options, dir + "/mg.ckpt");  // resumes from epoch 1
+  EXPECT_EQ(more.resumed_epoch, 1);
+  std::printf("denoiser eps MSE: %.4f in epoch 1, %.4f in epoch 12\n", one.last_epoch_loss, more.last_epoch_loss);
+  EXPECT_LT(more.last_epoch_loss, 0.8 * one.last_epoch_loss);
+}
+
+TEST(LatentDiffusion, FinetuneContinuesFromTheCheckpointOnOtherClips) {
+  const std::string dir = test::TempDir();
+  TrainTiny(TinyOptions(9, 1), dir + "/base.ckpt");
+  motion::CorpusOptions corpus;
+  corpus.clips = 20;
+  corpus.seed = 31;
+  motion::WriteCorpus(dir + "/refined", corpus);
+  motion::LoadOptions load;
+  load.joints = false;
+  const motion::Dataset refined = motion::LoadHumanML3D(dir + "/refined", load);
+  DiffusionTrainOptions options = TinyOptions(1, 2);
+  options.batch_size = 4;
+  const DiffusionTrainSummary summary =
+      MotionGenerator::Finetune(dir + "/base.ckpt", refined, Vectors(), options, dir + "/tuned.ckpt");
+  EXPECT_EQ(summary.epochs_done, 2);
+  EXPECT_GT(summary.clips, 15) << "every clip of the directory, not only its train split";
+  const MotionGenerator base = MotionGenerator::Load(dir + "/base.ckpt", Vectors());
+  const MotionGenerator tuned = MotionGenerator::Load(dir + "/tuned.ckpt", Vectors());
+  EXPECT_TRUE(base.latent_mean() == tuned.latent_mean()) << "the latents keep their meaning";
+  EXPECT_TRUE(base.train_rows() == tuned.train_rows());
+  const Eigen::MatrixXd z = Eigen::MatrixXd::Random(4, 8);
+  EXPECT_TRUE(base.vae().Decode(z) == tuned.vae().Decode(z)) << "the VAE stays frozen";
+  EXPECT_GT(tuned.trained_clips().size(), base.trained_clips().size());
+  const Eigen::MatrixXd pb = Probe(base), pt = Probe(tuned);
+  EXPECT_GT((pb - pt).norm(), 1e-4) << "the weights moved";
+  EXPECT_TRUE(pt.allFinite());
+}
+
+}  // namespace
+}  // namespace rfb::generator
