@@ -36,7 +36,8 @@ inline constexpr LearnedCommand kLearnedCommands[] = {
     {"eval", "evaluation tables"},
     {"evaluator", "the text-motion evaluator: train, score, check"},
     {"policy", "Run externally trained TorchScript policies in Bullet or MuJoCo"},
-    {"generator", "the motion generator: train the motion VAE, reconstruct"},
+    {"generator", "the motion generator: train the motion VAE and the latent diffusion, reconstruct, fine-tune"},
+    {"generate", "text to motion with the motion generator: features, joints, latents, SVG filmstrips"},
 };
 // The description of the learned command `name`; throws std::logic_error for a name not listed.
 const char* LearnedCommandDescription(const char* name);

@@ -4,10 +4,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "methods/motion/corpus.h"
 #include "methods/motion/dataset.h"
+#include "methods/motion/npy.h"
 #include "tests/test_support.h"
 
 namespace rfb::generator {
@@ -82,6 +86,98 @@ TEST(GeneratorCli, BadInputExitsTwo) {
   result = test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir + "/v.ckpt --epochs 0");
   EXPECT_EQ(result.exit_code, 2) << result.output;
   EXPECT_FALSE(fs::exists(dir + "/r"));
+}
+
+// Every regular file under `dir`, relative path -> contents.
+std::map<std::string, std::string> Tree(const std::string& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (entry.is_regular_file()) files[fs::relative(entry.path(), dir).string()] = ReadText(entry.path().string());
+  }
+  return files;
+}
+
+TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
+  const std::string dir = test::TempDir();
+  motion::CorpusOptions options;
+  options.clips = 60;
+  options.seed = 13;
+  motion::WriteCorpus(dir + "/corpus", options);
+  test::CliResult result = test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
+                                        "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 8");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  result = test::RunCli("generator train-mg --vae " + dir + "/vae.ckpt --dataset " + dir + "/corpus --out " + dir +
+                        "/mg.ckpt --epochs 2 --seed 1 --batch 8 --lr 1e-3 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("motion generator trained: 2 epochs"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("ETA"), std::string::npos) << result.output;
+
+  const std::string generate = "generate \"A person walks forward, then zorblaxes.\" --mg " + dir + "/mg.ckpt --n 3 --seconds 3 --seed 4 --steps 10";
+  result = test::RunCli(generate + " --out " + dir + "/gen1");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("words without a vector (read as the unknown-word zero vector): a, zorblaxes"), std::string::npos)
+      << result.output;
+  for (const char* id : {"000", "001", "002"}) {
+    const std::string base = dir + "/gen1/";
+    const motion::NpyArray features = motion::ReadNpy(base + "new_joint_vecs/" + id + ".npy");
+    EXPECT_EQ(features.shape, (std::vector<std::int64_t>{60, 263})) << "3 s at 20 fps";
+    EXPECT_EQ(features.dtype, motion::NpyDType::kFloat32);
+    EXPECT_TRUE(motion::MatrixFromNpy(features).allFinite());
+    const motion::NpyArray joints = motion::ReadNpy(base + "new_joints/" + id + ".npy");
+    EXPECT_EQ(joints.shape, (std::vector<std::int64_t>{60, 22, 3}));
+    EXPECT_TRUE(motion::MatrixFromNpy(joints).allFinite());
+    const motion::NpyArray latents = motion::ReadNpy(base + "latents/" + id + ".npy");
+    EXPECT_EQ(latents.shape, (std::vector<std::int64_t>{15, 8})) << "one latent per 4 frames";
+    EXPECT_TRUE(motion::MatrixFromNpy(latents).allFinite());
+    const std::vector<motion::Caption> captions = motion::ParseCaptions(ReadText(base + "texts/" + id + ".txt"), id);
+    ASSERT_EQ(captions.size(), 1u);
+    EXPECT_EQ(captions.front().text, "A person walks forward, then zorblaxes.");
+    const std::string svg = ReadText(base + "filmstrip/" + id + ".svg");
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+    EXPECT_NE(svg.find("<polyline"), std::string::npos);
+  }
+  const nlohmann::json manifest = nlohmann::json::parse(ReadText(dir + "/gen1/manifest.json"));
+  EXPECT_EQ(manifest.at("text"), "A person walks forward, then zorblaxes.");
+  EXPECT_EQ(manifest.at("seed"), 4);
+  EXPECT_EQ(manifest.at("unknown_words"), (std::vector<std::string>{"a", "zorblaxes"}));
+  ASSERT_EQ(manifest.at("samples").size(), 3u);
+  EXPECT_EQ(manifest.at("samples")[0].at("frames"), 60);
+
+  // The same seed writes the same files; another seed other motions.
+  result = test::RunCli(generate + " --out " + dir + "/gen2");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(Tree(dir + "/gen1") == Tree(dir + "/gen2"));
+  result = test::RunCli("generate \"a person jumps\" --mg " + dir + "/mg.ckpt --n 2 --seed 5 --steps 10 --out " + dir + "/gen3");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const nlohmann::json drawn = nlohmann::json::parse(ReadText(dir + "/gen3/manifest.json"));
+  for (const auto& sample : drawn.at("samples")) {  // lengths drawn from the training captions
+    EXPECT_GE(sample.at("frames").get<int>(), 40);
+    EXPECT_LT(sample.at("frames").get<int>(), 200);
+  }
+  EXPECT_NE(ReadText(dir + "/gen3/new_joint_vecs/000.npy"), ReadText(dir + "/gen1/new_joint_vecs/000.npy"));
+
+  // Bad input: exit 2, nothing written.
+  for (const std::string text : {"\"\"", "\"  ?! \""}) {
+    result = test::RunCli("generate " + text + " --mg " + dir + "/mg.ckpt --out " + dir + "/empty");
+    EXPECT_EQ(result.exit_code, 2) << result.output;
+    EXPECT_NE(result.output.find("at least one word"), std::string::npos) << result.output;
+  }
+  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/vae.ckpt --out " + dir + "/empty");
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/mg.ckpt --seconds -1 --out " + dir + "/empty");
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_FALSE(fs::exists(dir + "/empty"));
+  result = test::RunCli(generate + " --out " + dir + "/gen1");
+  EXPECT_EQ(result.exit_code, 2) << "an existing directory is kept without --overwrite";
+  for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".stage"), std::string::npos);
+
+  // Fine-tuning on a small set of (caption, motion) clips in HumanML3D layout: here the generated
+  // ones, as PP-Opt's backward loop will hand over refined generations.
+  result = test::RunCli("generator finetune --mg " + dir + "/mg.ckpt --data " + dir + "/gen1 --out " + dir + "/tuned.ckpt --epochs 1 --batch 2");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("motion generator fine-tuned: 1 epochs on 3 clips"), std::string::npos) << result.output;
+  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/tuned.ckpt --seconds 2 --steps 5 --out " + dir + "/gen4");
+  EXPECT_EQ(result.exit_code, 0) << result.output;
 }
 
 }  // namespace

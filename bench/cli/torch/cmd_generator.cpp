@@ -13,6 +13,22 @@
 //   the dataset's joints over every frame and joint of the split, both of the global joints (the
 //   root trajectory integrated from the reconstructed velocities, drift included) and of the
 //   joints relative to the root joint. OUT can be scored with `rfb eval gen --dataset DIR --motions OUT`.
+// rfb generator train-mg --vae VAE --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B]
+//     [--lr X] [--weight-decay X] [--caption-dropout X] [--word-dropout X] [--threads T]
+//     [--model-dim N --layers N --text-layers N --heads N --ff-dim N --dropout X]
+//     [--word-vectors FILE] [--no-resume]
+//   trains the motion generator's text encoder and latent denoiser (methods/generator/
+//   latent_diffusion.h) on DIR's train split with the VAE frozen; CKPT embeds the VAE. Progress,
+//   Ctrl-C and resuming as train-vae.
+// rfb generator finetune --mg CKPT --data DIR --out CKPT2 [--epochs N] [--seed S] [--batch B]
+//     [--lr X] ... [--no-resume]
+//   continues the training of CKPT on every clip of DIR (HumanML3D layout with captions, e.g.
+//   refined motions), VAE and latent normalisation kept.
+// rfb generate "TEXT" --mg CKPT --out DIR [--n K] [--seconds S] [--seed S] [--steps N]
+//     [--guidance X] [--overwrite] [--threads T] [--word-vectors FILE]
+//   samples K motions for TEXT (DDIM with classifier-free guidance) and writes them as
+//   methods/generator/generate_motion.h says (features, joints, latents, texts, SVG filmstrips,
+//   manifest.json); prints the words the word vectors do not know. An empty text exits 2.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -21,6 +37,9 @@
 
 #include "bench/cli/commands.h"
 #include "bench/cli/torch/training_cli.h"
+#include "methods/evaluator/word_vectors.h"
+#include "methods/generator/generate_motion.h"
+#include "methods/generator/latent_diffusion.h"
 #include "methods/generator/motion_vae.h"
 #include "methods/motion/dataset.h"
 #include "methods/motion/npy.h"
@@ -148,6 +167,131 @@ void RunReconstruct(const ReconstructArgs& args) {
   }
 }
 
+// What train-mg and finetune share.
+struct DiffusionTrainArgs {
+  std::string vae, dataset, mg, out, word_vectors;
+  generator::DenoiserConfig config;
+  generator::DiffusionTrainOptions options;
+  int epochs = 20;
+  bool no_resume = false;
+};
+
+void PrintDiffusionSummary(const char* what, const generator::DiffusionTrainSummary& summary, const DiffusionTrainArgs& args) {
+  if (summary.resumed_epoch >= 0) std::printf("resumed at epoch %d batch %d\n", summary.resumed_epoch + 1, summary.resumed_batch);
+  if (summary.stopped) {
+    std::printf("interrupted after %d epochs: state saved to %s.state; run the same command to resume\n", summary.epochs_done,
+                args.out.c_str());
+    SetExitCode(130);
+    return;
+  }
+  if (summary.resumed_epoch >= args.epochs) {
+    std::printf("nothing left to train: the state has %d epochs (pass a larger --epochs to train on) -> %s\n", summary.resumed_epoch,
+                args.out.c_str());
+    return;
+  }
+  std::printf("%s: %d epochs on %d clips (%d captions; %d clips without a caption of 40..199 frames skipped) in %.1f s "
+              "(latents %.1f s), last epoch loss %.5f -> %s\n",
+              what, summary.epochs_done, summary.clips, summary.captions, summary.skipped_clips, summary.seconds, summary.latent_seconds,
+              summary.last_epoch_loss, args.out.c_str());
+}
+
+void PrepareDiffusionTraining(DiffusionTrainArgs& args, const char* label) {
+  if (args.epochs < 1) ThrowInputError("--epochs", 0, "expected at least 1 epoch");
+  args.options.loop.epochs = args.epochs;
+  args.options.loop.progress = TrainingProgress(label);
+  args.options.resume = !args.no_resume;
+}
+
+void RunTrainMg(DiffusionTrainArgs& args) {
+  PrepareDiffusionTraining(args, "generator train-mg");
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  motion::LoadOptions load;
+  load.joints = false;
+  std::fprintf(stderr, "generator: loading %s\n", args.dataset.c_str());
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  std::fprintf(stderr, "generator train-mg: %s, batch %d, AdamW lr %g; encoding the train clips with %s\n", args.config.Text().c_str(),
+               args.options.batch_size, args.options.learning_rate, args.vae.c_str());
+  StopOnSignal signals;
+  args.options.loop.stop = signals.stop();
+  PrintDiffusionSummary("motion generator trained",
+                        generator::MotionGenerator::Train(dataset, args.vae, vectors, args.config, args.options, args.out), args);
+}
+
+void RunFinetune(DiffusionTrainArgs& args) {
+  PrepareDiffusionTraining(args, "generator finetune");
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  motion::LoadOptions load;
+  load.joints = false;
+  std::fprintf(stderr, "generator: loading %s\n", args.dataset.c_str());
+  const motion::Dataset data = motion::LoadHumanML3D(args.dataset, load);
+  StopOnSignal signals;
+  args.options.loop.stop = signals.stop();
+  PrintDiffusionSummary("motion generator fine-tuned",
+                        generator::MotionGenerator::Finetune(args.mg, data, vectors, args.options, args.out), args);
+}
+
+void AddDiffusionTrainingOptions(CLI::App* cmd, DiffusionTrainArgs& a) {
+  cmd->add_option("--out", a.out, "checkpoint to write (its running state: <out>.state)")->required();
+  cmd->add_option("--epochs", a.epochs, "epochs")->capture_default_str();
+  cmd->add_option("--seed", a.options.seed, "seed (same seed and threads 1 -> identical weights)")->capture_default_str();
+  cmd->add_option("--batch", a.options.batch_size, "batch size (clips)")->capture_default_str();
+  cmd->add_option("--lr", a.options.learning_rate, "AdamW learning rate (MLD: 1e-4)")->capture_default_str();
+  cmd->add_option("--weight-decay", a.options.weight_decay, "AdamW weight decay")->capture_default_str();
+  cmd->add_option("--caption-dropout", a.options.caption_dropout, "fraction of captions dropped (classifier-free guidance)")->capture_default_str();
+  cmd->add_option("--word-dropout", a.options.word_dropout, "probability of a word's vector replaced by the unknown-word zero")->capture_default_str();
+  cmd->add_option("--threads", a.options.threads, "torch threads (1 = bit-identical)")->capture_default_str();
+  cmd->add_option("--word-vectors", a.word_vectors, "word-vector file (default data/wordvec/wink_sg100d_50k.bin)");
+  cmd->add_flag("--no-resume", a.no_resume, "ignore an existing <out>.state");
+}
+
+struct GenerateArgs {
+  std::string mg, out, word_vectors;
+  generator::GenerateOptions options;
+  int threads = 1;
+};
+
+void RunGenerate(GenerateArgs& args) {
+  // An empty text is refused before the checkpoint is read.
+  if (generator::SplitCaptionWords(args.options.text).empty()) {
+    ThrowInputError("TEXT", 0, "expected a text with at least one word, e.g. \"a person walks forward\"");
+  }
+  generator::MotionGenerator::SetThreads(args.threads);
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  const generator::MotionGenerator mg = generator::MotionGenerator::Load(args.mg, vectors);
+  std::fprintf(stderr, "generate: %s\n", mg.Describe().c_str());
+  args.options.checkpoint = args.mg;
+  const generator::GenerateSummary summary = generator::GenerateMotions(mg, args.options, args.out);
+  if (!summary.unknown_words.empty()) {
+    std::string list;
+    for (const std::string& w : summary.unknown_words) list += (list.empty() ? "" : ", ") + w;
+    std::printf("words without a vector (read as the unknown-word zero vector): %s\n", list.c_str());
+  }
+  int frames = 0;
+  for (const generator::GeneratedSample& s : summary.samples) frames += s.frames;
+  std::printf("generated %zu motions (%d frames, %.1f s of motion) in %.2f s sampling (%.3f s a sample; DDIM %d, guidance %g) + %.2f s "
+              "decoding and writing -> %s (pictures: %s/filmstrip/*.svg)\n",
+              summary.samples.size(), frames, frames / motion::kHumanML3DFps, summary.sampling_seconds,
+              summary.sampling_seconds / static_cast<double>(summary.samples.size()), args.options.sampling.steps,
+              args.options.sampling.guidance, summary.decoding_seconds, args.out.c_str(), args.out.c_str());
+}
+
+void AddGenerateCommand(CLI::App& app) {
+  auto args = std::make_shared<GenerateArgs>();
+  auto* cmd = app.add_subcommand("generate", LearnedCommandDescription("generate"));
+  cmd->add_option("text", args->options.text, "what the motion shows, e.g. \"a person walks forward\"")->required();
+  cmd->add_option("--mg", args->mg, "motion generator checkpoint (rfb generator train-mg)")->required();
+  cmd->add_option("--out", args->out, "output directory (must not exist unless --overwrite)")->required();
+  cmd->add_option("--n", args->options.count, "motions to sample")->capture_default_str();
+  cmd->add_option("--seconds", args->options.seconds, "duration of each motion (default: drawn from the training captions' lengths)");
+  cmd->add_option("--seed", args->options.seed, "seed (same seed -> identical files)")->capture_default_str();
+  cmd->add_option("--steps", args->options.sampling.steps, "DDIM steps")->capture_default_str();
+  cmd->add_option("--guidance", args->options.sampling.guidance, "classifier-free guidance scale")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "torch threads")->capture_default_str();
+  cmd->add_option("--word-vectors", args->word_vectors, "word-vector file (default: the one the checkpoint was trained with, data/wordvec/)");
+  cmd->add_flag("--overwrite", args->options.overwrite, "replace an existing output directory");
+  cmd->callback([args] { RunGenerate(*args); });
+}
+
 void AddGeneratorCommands(CLI::App& app) {
   auto* group = app.add_subcommand("generator", LearnedCommandDescription("generator"));
   group->require_subcommand(1);
@@ -184,10 +328,31 @@ void AddGeneratorCommands(CLI::App& app) {
   rec->add_flag("--overwrite", rec_args->overwrite, "replace an existing output directory");
   rec->add_option("--threads", rec_args->threads, "torch threads")->capture_default_str();
   rec->callback([rec_args] { RunReconstruct(*rec_args); });
+
+  auto mg_args = std::make_shared<DiffusionTrainArgs>();
+  auto* mg = group->add_subcommand("train-mg", "train the motion generator (text encoder + latent denoiser) with a frozen VAE");
+  mg->add_option("--vae", mg_args->vae, "motion VAE checkpoint (train-vae); embedded in the output")->required();
+  mg->add_option("--dataset", mg_args->dataset, "HumanML3D-layout dataset directory (train split, captions)")->required();
+  AddDiffusionTrainingOptions(mg, *mg_args);
+  mg->add_option("--model-dim", mg_args->config.model_dim, "transformer width d")->capture_default_str();
+  mg->add_option("--layers", mg_args->config.layers, "denoiser transformer layers")->capture_default_str();
+  mg->add_option("--text-layers", mg_args->config.text_layers, "text encoder transformer layers")->capture_default_str();
+  mg->add_option("--heads", mg_args->config.heads, "attention heads")->capture_default_str();
+  mg->add_option("--ff-dim", mg_args->config.ff_dim, "feed-forward width")->capture_default_str();
+  mg->add_option("--dropout", mg_args->config.dropout, "dropout in the transformer layers")->capture_default_str();
+  mg->callback([mg_args] { RunTrainMg(*mg_args); });
+
+  auto ft_args = std::make_shared<DiffusionTrainArgs>();
+  auto* ft = group->add_subcommand("finetune", "continue a motion generator's training on (caption, motion) clips, VAE frozen");
+  ft->add_option("--mg", ft_args->mg, "motion generator checkpoint to start from (train-mg)")->required();
+  ft->add_option("--data", ft_args->dataset, "HumanML3D-layout directory; every clip with its captions is used")->required();
+  AddDiffusionTrainingOptions(ft, *ft_args);
+  ft->callback([ft_args] { RunFinetune(*ft_args); });
 }
 
 }  // namespace
 
 const CommandRegistrar kRegisterGenerator("generator", &AddGeneratorCommands);
+const CommandRegistrar kRegisterGenerate("generate", &AddGenerateCommand);
 
 }  // namespace rfb::cli
