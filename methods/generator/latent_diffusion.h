@@ -40,6 +40,8 @@
 
 namespace rfb::generator {
 
+// The committed quick-profile generator (data/generator/README.md), relative to the source tree's root.
+constexpr const char* kDefaultGenerator = "data/generator/mg_quick.ckpt";
 constexpr int kDiffusionTrainSteps = 1000;
 constexpr int kDdimSampleSteps = 50;
 

@@ -273,6 +273,9 @@ TEST(LatentDiffusion, FinetuneContinuesFromTheCheckpointOnOtherClips) {
       MotionGenerator::Finetune(dir + "/base.ckpt", refined, Vectors(), options, dir + "/tuned.ckpt");
   EXPECT_EQ(summary.epochs_done, 2);
   EXPECT_GT(summary.clips, 15) << "every clip of the directory, not only its train split";
+  // The same call again finds the finished state of the same run (nothing left to train).
+  const DiffusionTrainSummary again = MotionGenerator::Finetune(dir + "/base.ckpt", refined, Vectors(), options, dir + "/tuned.ckpt");
+  EXPECT_EQ(again.resumed_epoch, 2);
   const MotionGenerator base = MotionGenerator::Load(dir + "/base.ckpt", Vectors());
   const MotionGenerator tuned = MotionGenerator::Load(dir + "/tuned.ckpt", Vectors());
   EXPECT_TRUE(base.latent_mean() == tuned.latent_mean()) << "the latents keep their meaning";

@@ -24,7 +24,7 @@
 //     [--lr X] ... [--no-resume]
 //   continues the training of CKPT on every clip of DIR (HumanML3D layout with captions, e.g.
 //   refined motions), VAE and latent normalisation kept.
-// rfb generate "TEXT" --mg CKPT --out DIR [--n K] [--seconds S] [--seed S] [--steps N]
+// rfb generate "TEXT" [--mg CKPT] --out DIR [--n K] [--seconds S] [--seed S] [--steps N]
 //     [--guidance X] [--overwrite] [--threads T] [--word-vectors FILE]
 //   samples K motions for TEXT (DDIM with classifier-free guidance) and writes them as
 //   methods/generator/generate_motion.h says (features, joints, latents, texts, SVG filmstrips,
@@ -45,6 +45,7 @@
 #include "methods/motion/npy.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/project_file.h"
 
 namespace rfb::cli {
 namespace {
@@ -257,6 +258,7 @@ void RunGenerate(GenerateArgs& args) {
   }
   generator::MotionGenerator::SetThreads(args.threads);
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  if (args.mg.empty()) args.mg = FindProjectFile(generator::kDefaultGenerator);
   const generator::MotionGenerator mg = generator::MotionGenerator::Load(args.mg, vectors);
   std::fprintf(stderr, "generate: %s\n", mg.Describe().c_str());
   args.options.checkpoint = args.mg;
@@ -279,7 +281,7 @@ void AddGenerateCommand(CLI::App& app) {
   auto args = std::make_shared<GenerateArgs>();
   auto* cmd = app.add_subcommand("generate", LearnedCommandDescription("generate"));
   cmd->add_option("text", args->options.text, "what the motion shows, e.g. \"a person walks forward\"")->required();
-  cmd->add_option("--mg", args->mg, "motion generator checkpoint (rfb generator train-mg)")->required();
+  cmd->add_option("--mg", args->mg, "motion generator checkpoint (rfb generator train-mg; default: the committed data/generator/mg_quick.ckpt)");
   cmd->add_option("--out", args->out, "output directory (must not exist unless --overwrite)")->required();
   cmd->add_option("--n", args->options.count, "motions to sample")->capture_default_str();
   cmd->add_option("--seconds", args->options.seconds, "duration of each motion (default: drawn from the training captions' lengths)");
@@ -287,7 +289,7 @@ void AddGenerateCommand(CLI::App& app) {
   cmd->add_option("--steps", args->options.sampling.steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--guidance", args->options.sampling.guidance, "classifier-free guidance scale")->capture_default_str();
   cmd->add_option("--threads", args->threads, "torch threads")->capture_default_str();
-  cmd->add_option("--word-vectors", args->word_vectors, "word-vector file (default: the one the checkpoint was trained with, data/wordvec/)");
+  cmd->add_option("--word-vectors", args->word_vectors, "word-vector file (default data/wordvec/wink_sg100d_50k.bin; must be the one the checkpoint was trained with)");
   cmd->add_flag("--overwrite", args->options.overwrite, "replace an existing output directory");
   cmd->callback([args] { RunGenerate(*args); });
 }
