@@ -79,25 +79,37 @@ struct GeneratorNetImpl : torch::nn::Module {
     register_module("out", out);
   }
 
-  // words (B, W, word_dim), word_valid (B, W) float 1/0; x (B, L, latent) noised, normalised;
-  // latent_valid (B, L) float; t (B) timesteps -> predicted noise (B, L, latent).
-  torch::Tensor forward(const torch::Tensor& words, const torch::Tensor& word_valid, const torch::Tensor& x,
-                        const torch::Tensor& latent_valid, const torch::Tensor& t) {
-    const std::int64_t b = x.size(0), w = words.size(1), l = x.size(1);
-    const torch::Tensor no_padding = torch::zeros({b, 1}, torch::kBool);
-    // Text: [begin, words] (B, W + 1, d); the begin token is never masked.
+  // The text encoder: words (B, W, word_dim), word_valid (B, W) float 1/0 -> the text tokens
+  // [begin, words] (B, W + 1, d) and their key padding (B, W + 1) bool (the begin token never
+  // padded). It depends on neither x nor t, so the sampler encodes once for all its steps.
+  std::pair<torch::Tensor, torch::Tensor> EncodeText(const torch::Tensor& words, const torch::Tensor& word_valid) {
+    const std::int64_t b = words.size(0), w = words.size(1);
     torch::Tensor text =
         torch::cat({begin.view({1, 1, d}).expand({b, 1, d}), word_in(words)}, 1) + Positions(w + 1, d).unsqueeze(0);
-    const torch::Tensor text_padding = torch::cat({no_padding, word_valid.lt(0.5)}, 1);
+    const torch::Tensor text_padding = torch::cat({torch::zeros({b, 1}, torch::kBool), word_valid.lt(0.5)}, 1);
     torch::Tensor h = text.transpose(0, 1);
     for (auto& layer : text_layers) h = layer->forward(h, torch::Tensor(), text_padding);
-    text = text_norm(h).transpose(0, 1) + text_segment;
+    return {text_norm(h).transpose(0, 1) + text_segment, text_padding};
+  }
+
+  // The denoiser: encoded text (EncodeText); x (B, L, latent) noised, normalised; latent_valid
+  // (B, L) float; t (B) timesteps -> predicted noise (B, L, latent).
+  torch::Tensor Denoise(const torch::Tensor& text, const torch::Tensor& text_padding, const torch::Tensor& x,
+                        const torch::Tensor& latent_valid, const torch::Tensor& t) {
+    const std::int64_t b = x.size(0), l = x.size(1);
     const torch::Tensor time = time_out(torch::silu(time_in(TimestepEmbedding(t, d)))).unsqueeze(1);  // (B, 1, d)
     const torch::Tensor latents = latent_in(x) + Positions(l, d).unsqueeze(0) + latent_segment;
-    h = torch::cat({time, text, latents}, 1).transpose(0, 1);
-    const torch::Tensor padding = torch::cat({no_padding, text_padding, latent_valid.lt(0.5)}, 1);
+    torch::Tensor h = torch::cat({time, text, latents}, 1).transpose(0, 1);
+    const torch::Tensor padding =
+        torch::cat({torch::zeros({b, 1}, torch::kBool), text_padding, latent_valid.lt(0.5)}, 1);
     for (auto& layer : layers) h = layer->forward(h, torch::Tensor(), padding);
-    return out(out_norm(h.transpose(0, 1).narrow(1, 1 + (w + 1), l)));
+    return out(out_norm(h.transpose(0, 1).narrow(1, 1 + text.size(1), l)));
+  }
+
+  torch::Tensor forward(const torch::Tensor& words, const torch::Tensor& word_valid, const torch::Tensor& x,
+                        const torch::Tensor& latent_valid, const torch::Tensor& t) {
+    const auto [text, text_padding] = EncodeText(words, word_valid);
+    return Denoise(text, text_padding, x, latent_valid, t);
   }
 
   std::int64_t d;
@@ -129,6 +141,12 @@ TextBatch MakeTextBatch(const std::vector<const MatrixRXf*>& captions, int word_
   }
   return batch;
 }
+
+// TextBatch through the text encoder.
+struct EncodedText {
+  torch::Tensor tokens;   // (B, W + 1, d)
+  torch::Tensor padding;  // (B, W + 1) bool
+};
 
 // Latent sequences (rows x latent, normalised) padded into (B, L, latent) and their mask.
 struct LatentBatch {
@@ -474,13 +492,17 @@ struct MotionGenerator::Impl {
   std::string description;
 
   // Guided noise of B latent sequences (B, L, latent) at timestep t: cond and uncond in one
-  // forward of 2B rows (`text` holds the B captions, then B empty conditions).
-  torch::Tensor Guided(const LatentBatch& x, const TextBatch& text, int t, double scale) {
+  // forward of 2B rows (`text` holds the B captions, then B empty conditions, encoded).
+  torch::Tensor Guided(const LatentBatch& x, const EncodedText& text, int t, double scale) {
     const std::int64_t b = x.x.size(0);
-    const torch::Tensor eps = net->forward(text.words, text.valid, torch::cat({x.x, x.x}, 0),
+    const torch::Tensor eps = net->Denoise(text.tokens, text.padding, torch::cat({x.x, x.x}, 0),
                                            torch::cat({x.valid, x.valid}, 0), torch::full({2 * b}, t, torch::kLong));
     const torch::Tensor cond = eps.narrow(0, 0, b), uncond = eps.narrow(0, b, b);
     return uncond + scale * (cond - uncond);
+  }
+  EncodedText Encode(const TextBatch& text) {
+    auto [tokens, padding] = net->EncodeText(text.words, text.valid);
+    return {tokens, padding};
   }
   // The words of each text ("" = no words, the empty condition).
   std::vector<MatrixRXf> TextWords(const std::vector<std::string>& texts) const {
@@ -641,7 +663,7 @@ Eigen::MatrixXd MotionGenerator::GuidedNoise(const NoisyLatents& input, double s
   const std::vector<MatrixRXf> words = impl_->TextWords({input.text});
   const TextBatch text = MakeTextBatch({&words.front(), nullptr}, impl_->header.word_dim);
   const LatentBatch x = PadLatents({RowsToTensor(torch_support::RowMatrixXd(input.x))}, impl_->header.latent_dim);
-  return MatrixFromTensor(impl_->Guided(x, text, input.timestep, scale)[0]);
+  return MatrixFromTensor(impl_->Guided(x, impl_->Encode(text), input.timestep, scale)[0]);
 }
 
 std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleRequest>& requests,
@@ -671,7 +693,7 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
     std::vector<const MatrixRXf*> pointers;
     for (const MatrixRXf& w : words) pointers.push_back(&w);
     pointers.resize(2 * count, nullptr);  // the empty conditions
-    const TextBatch text = MakeTextBatch(pointers, impl_->header.word_dim);
+    const EncodedText text = impl_->Encode(MakeTextBatch(pointers, impl_->header.word_dim));
     LatentBatch x = PadLatents(noise, latent_dim);
     for (size_t k = 0; k < timesteps.size(); ++k) {
       const int t = timesteps[k], t_prev = k + 1 < timesteps.size() ? timesteps[k + 1] : -1;
