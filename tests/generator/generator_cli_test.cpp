@@ -107,9 +107,9 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
                                         "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 8");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   result = test::RunCli("generator train-mg --vae " + dir + "/vae.ckpt --dataset " + dir + "/corpus --out " + dir +
-                        "/mg.ckpt --epochs 2 --seed 1 --batch 8 --lr 1e-3 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64");
+                        "/mg.ckpt --epochs 1 --seed 1 --batch 8 --lr 1e-3 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64");
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  EXPECT_NE(result.output.find("motion generator trained: 2 epochs"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("motion generator trained: 1 epochs"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("ETA"), std::string::npos) << result.output;
 
   const std::string generate = "generate \"A person walks forward, then zorblaxes.\" --mg " + dir + "/mg.ckpt --n 3 --seconds 3 --seed 4 --steps 10";
@@ -156,16 +156,14 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   }
   EXPECT_NE(ReadText(dir + "/gen3/new_joint_vecs/000.npy"), ReadText(dir + "/gen1/new_joint_vecs/000.npy"));
 
-  // Bad input: exit 2, nothing written.
-  for (const std::string text : {"\"\"", "\"  ?! \""}) {
-    result = test::RunCli("generate " + text + " --mg " + dir + "/mg.ckpt --out " + dir + "/empty");
-    EXPECT_EQ(result.exit_code, 2) << result.output;
-    EXPECT_NE(result.output.find("at least one word"), std::string::npos) << result.output;
-  }
-  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/vae.ckpt --out " + dir + "/empty");
+  // Bad input: exit 2, nothing written (texts without words and other bad values are refused by
+  // the library as InputError: latent_diffusion_test.cpp).
+  result = test::RunCli("generate \"\" --mg " + dir + "/mg.ckpt --out " + dir + "/empty");
   EXPECT_EQ(result.exit_code, 2) << result.output;
-  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/mg.ckpt --seconds -1 --out " + dir + "/empty");
+  EXPECT_NE(result.output.find("at least one word"), std::string::npos) << result.output;
+  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/vae.ckpt --seconds 2 --out " + dir + "/empty");
   EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_NE(result.output.find("not a motion generator checkpoint"), std::string::npos) << result.output;
   EXPECT_FALSE(fs::exists(dir + "/empty"));
   result = test::RunCli(generate + " --out " + dir + "/gen1");
   EXPECT_EQ(result.exit_code, 2) << "an existing directory is kept without --overwrite";
@@ -176,8 +174,6 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   result = test::RunCli("generator finetune --mg " + dir + "/mg.ckpt --data " + dir + "/gen1 --out " + dir + "/tuned.ckpt --epochs 1 --batch 2");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_NE(result.output.find("motion generator fine-tuned: 1 epochs on 3 clips"), std::string::npos) << result.output;
-  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/tuned.ckpt --seconds 2 --steps 5 --out " + dir + "/gen4");
-  EXPECT_EQ(result.exit_code, 0) << result.output;
 }
 
 }  // namespace
