@@ -21,6 +21,9 @@ namespace fs = std::filesystem;
 GenerateSummary GenerateMotions(const MotionGenerator& generator, const GenerateOptions& options,
                                 const std::string& out_dir) {
   const CaptionWords words = generator.Words(options.text);  // InputError for a text without words
+  if (options.text.find_first_of("#\r\n") != std::string::npos) {
+    ThrowInputError("TEXT", 0, "a caption line cannot hold '#' or a line break");  // texts/<id>.txt's format
+  }
   if (options.count < 1 || options.count > 10000) ThrowInputError("--n", 0, "expected 1 to 10000 samples");
   const int given_rows = options.seconds != 0.0 ? MotionGenerator::RowsForSeconds(options.seconds) : 0;
   if (fs::exists(out_dir) && !options.overwrite)

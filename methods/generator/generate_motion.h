@@ -48,7 +48,8 @@ struct GenerateSummary {
   double decoding_seconds = 0.0;  // VAE decoding, joints and files
 };
 
-// Throws InputError for a text without words (before anything is written), count < 1, a bad
+// Throws InputError for a text without words or with '#' or a line break (before anything is
+// written), count < 1, a bad
 // duration or an existing `out_dir` without `overwrite`.
 GenerateSummary GenerateMotions(const MotionGenerator& generator, const GenerateOptions& options,
                                 const std::string& out_dir);

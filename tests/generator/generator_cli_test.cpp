@@ -164,6 +164,8 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   result = test::RunCli("generate \"a person walks\" --mg " + dir + "/vae.ckpt --seconds 2 --out " + dir + "/empty");
   EXPECT_EQ(result.exit_code, 2) << result.output;
   EXPECT_NE(result.output.find("not a motion generator checkpoint"), std::string::npos) << result.output;
+  result = test::RunCli("generate \"a person # walks\" --mg " + dir + "/mg.ckpt --seconds 2 --out " + dir + "/empty");
+  EXPECT_EQ(result.exit_code, 2) << result.output;
   EXPECT_FALSE(fs::exists(dir + "/empty"));
   result = test::RunCli(generate + " --out " + dir + "/gen1");
   EXPECT_EQ(result.exit_code, 2) << "an existing directory is kept without --overwrite";
