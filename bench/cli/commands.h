@@ -36,8 +36,9 @@ inline constexpr LearnedCommand kLearnedCommands[] = {
     {"eval", "evaluation tables"},
     {"evaluator", "the text-motion evaluator: train, score, check"},
     {"policy", "Run externally trained TorchScript policies in Bullet or MuJoCo"},
-    {"generator", "the motion generator: train the motion VAE, reconstruct"},
-    {"track", "the reference tracker: train with PPO"},
+    {"generator", "the motion generator: train the motion VAE and the latent diffusion, reconstruct, fine-tune"},
+    {"generate", "text to motion with the motion generator: features, joints, latents, SVG filmstrips"},
+    {"track", "the reference tracker: train with PPO, evaluate"},
 };
 // The description of the learned command `name`; throws std::logic_error for a name not listed.
 const char* LearnedCommandDescription(const char* name);
