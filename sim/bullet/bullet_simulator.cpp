@@ -170,6 +170,7 @@ struct Tree {
   VecX extra_inertia;                     // armature + h * damping
   bool has_extra_inertia = false;
   VecX velocity_before;                   // Bullet velocity vector at the start of the step
+  VecX unconstrained_velocity;            // v_u of the Euler step (PrepareInertia's buffer)
   std::vector<LinkState> links;           // cache for queries (plan link order)
 };
 
@@ -453,6 +454,7 @@ void BulletSimulator::BuildTree(int index) {
   tree.has_extra_inertia = ndof > 0 && tree.extra_inertia.maxCoeff() > 0.0;
   tree.inertia = std::make_unique<JointSpaceInertia>(mb);
   tree.velocity_before = VecX::Zero(6 + ndof);
+  tree.unconstrained_velocity = VecX::Zero(6 + ndof);
   tree.links.resize(tp.links.size());
 
   // One compound collider per link that carries collision geoms.
@@ -491,7 +493,7 @@ void BulletSimulator::BuildTree(int index) {
       mb.getLink(l - 1).m_collider = col.get();
     tree.colliders.push_back(std::move(col));
   }
-  tree.solver_body = solver_.AddBody(tree.mb.get(), &tree.inertia->inverse());
+  tree.solver_body = solver_.AddBody(tree.mb.get(), tree.inertia.get());
   trees_.push_back(std::move(tree));
 }
 
@@ -853,9 +855,11 @@ bool BulletSimulator::PrepareInertia() {
     // v_u = v* - K^-1 (A + h D)(v* - v_old): K (v_u - v_old) = M (v* - v_old) = h (tau - c).
     const int n = 6 + mb.getNumDofs();
     Eigen::Map<const VecX> v_star(mb.getVelocityVector(), n);
-    VecX g = VecX::Zero(n);
-    g.tail(n - 6) = tree.extra_inertia.cwiseProduct(v_star.tail(n - 6) - tree.velocity_before.tail(n - 6));
-    const VecX v = v_star - tree.inertia->inverse() * g;
+    VecX& v = tree.unconstrained_velocity;
+    v.head<6>().setZero();
+    v.tail(n - 6) = tree.extra_inertia.cwiseProduct(v_star.tail(n - 6) - tree.velocity_before.tail(n - 6));
+    tree.inertia->SolveInPlace(v.data());
+    v = v_star - v;
     if (!mb.hasFixedBase()) {
       mb.setBaseOmega(btVector3(v[0], v[1], v[2]));
       mb.setBaseVel(btVector3(v[3], v[4], v[5]));
@@ -945,7 +949,8 @@ VecX BulletSimulator::SmoothAcceleration(Tree& tree) {
     if (!tree.inertia->Compute(mb, tree.armature)) return VecX::Constant(n, std::numeric_limits<double>::quiet_NaN());
     VecX g = VecX::Zero(n);
     g.tail(n - 6) = tree.armature.cwiseProduct(a.tail(n - 6));
-    a -= tree.inertia->inverse() * g;
+    tree.inertia->SolveInPlace(g.data());
+    a -= g;
   }
   return a;
 }

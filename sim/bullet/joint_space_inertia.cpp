@@ -2,8 +2,13 @@
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 
+#include <cmath>
+
 namespace rfb::sim::bullet {
 namespace {
+
+// At most 3 dofs per Bullet link (spherical, planar): fixed-capacity blocks, no allocation.
+using LinkBlock = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 3>;
 
 Eigen::Matrix3d ToEigen(const btMatrix3x3& m) {
   Eigen::Matrix3d out;
@@ -28,8 +33,8 @@ Mat6 LinkInertia(double mass, const btVector3& moments) {
 }
 
 // Motion subspace of link i: one column per dof, (angular; linear) in the link frame.
-Eigen::Matrix<double, 6, Eigen::Dynamic> Subspace(const btMultibodyLink& link) {
-  Eigen::Matrix<double, 6, Eigen::Dynamic> s(6, link.m_dofCount);
+LinkBlock Subspace(const btMultibodyLink& link) {
+  LinkBlock s(6, link.m_dofCount);
   for (int d = 0; d < link.m_dofCount; ++d) {
     s.col(d).head<3>() = ToEigen(link.getAxisTop(d));
     s.col(d).tail<3>() = ToEigen(link.getAxisBottom(d));
@@ -42,16 +47,35 @@ Eigen::Matrix<double, 6, Eigen::Dynamic> Subspace(const btMultibodyLink& link) {
 JointSpaceInertia::JointSpaceInertia(const btMultiBody& mb)
     : n_(6 + mb.getNumDofs()),
       nlinks_(mb.getNumLinks()),
+      first_dof_(mb.hasFixedBase() ? 6 : 0),
+      depth_(n_, 0),
+      row_start_(n_ + 1, 0),
+      diagonal_(n_, 0.0),
       composite_(nlinks_ + 1),
-      to_child_(nlinks_),
-      mass_(MatX::Zero(n_, n_)),
-      k_(MatX::Zero(n_, n_)),
-      inverse_(MatX::Zero(n_, n_)),
-      llt_(n_),
-      force_(6, 3) {}
+      to_child_(nlinks_) {
+  // Parent dof of every dof (-1 at the root), then each dof's ancestor list.
+  std::vector<int> parent(n_, -1);
+  for (int k = first_dof_ + 1; k < 6; ++k) parent[k] = k - 1;
+  std::vector<int> last_dof(nlinks_, -1);  // last dof of each link or of its nearest ancestor with dofs
+  for (int i = 0; i < nlinks_; ++i) {
+    const btMultibodyLink& link = mb.getLink(i);
+    const int p = mb.getParent(i);
+    const int inboard = p >= 0 ? last_dof[p] : (first_dof_ == 0 ? 5 : -1);
+    const int first = 6 + link.m_dofOffset;
+    for (int d = 0; d < link.m_dofCount; ++d) parent[first + d] = d == 0 ? inboard : first + d - 1;
+    last_dof[i] = link.m_dofCount > 0 ? first + link.m_dofCount - 1 : inboard;
+  }
+  for (int k = first_dof_; k < n_; ++k) {
+    row_start_[k] = static_cast<int>(ancestors_.size());
+    for (int a = parent[k]; a >= 0; a = parent[a]) ancestors_.push_back(a);
+    depth_[k] = static_cast<int>(ancestors_.size()) - row_start_[k];
+  }
+  row_start_[n_] = static_cast<int>(ancestors_.size());
+  lower_.assign(ancestors_.size(), 0.0);
+}
 
 bool JointSpaceInertia::Compute(const btMultiBody& mb, const VecX& extra_diagonal) {
-  const bool floating = !mb.hasFixedBase();
+  const bool floating = first_dof_ == 0;
   composite_[0] = LinkInertia(mb.getBaseMass(), mb.getBaseInertia());
   for (int i = 0; i < nlinks_; ++i) {
     const btMultibodyLink& link = mb.getLink(i);
@@ -68,36 +92,41 @@ bool JointSpaceInertia::Compute(const btMultiBody& mb, const VecX& extra_diagona
   for (int i = nlinks_ - 1; i >= 0; --i)
     composite_[mb.getParent(i) + 1] += to_child_[i].transpose() * composite_[i + 1] * to_child_[i];
 
-  mass_.setZero();
+  // K's entries on the tree's (dof, ancestor) pairs: every one is written below.
   const Eigen::Matrix3d base_rot = ToEigen(btMatrix3x3(mb.getWorldToBaseRot()));  // world -> base
   for (int i = 0; i < nlinks_; ++i) {
     const btMultibodyLink& link = mb.getLink(i);
     const int k = link.m_dofCount;
     if (k == 0) continue;
-    const auto s = Subspace(link);
+    const LinkBlock s = Subspace(link);
     const int col = 6 + link.m_dofOffset;
-    force_.resize(6, k);
-    force_ = composite_[i + 1] * s;
-    mass_.block(col, col, k, k) = s.transpose() * force_;
+    LinkBlock force = composite_[i + 1] * s;
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3> own = s.transpose() * force;
+    for (int a = 0; a < k; ++a) {
+      diagonal_[col + a] = own(a, a) + extra_diagonal[col - 6 + a];
+      for (int b = 0; b < a; ++b) lower_[Entry(col + a, col + b)] = own(a, b);
+    }
     for (int j = i;;) {
-      force_ = to_child_[j].transpose() * force_;  // now in the parent's frame
+      force = to_child_[j].transpose() * force;  // now in the parent's frame
       const int p = mb.getParent(j);
       if (p < 0) {
-        if (floating) {
-          Eigen::Matrix<double, 6, Eigen::Dynamic> base_block(6, k);
-          base_block.topRows<3>() = base_rot.transpose() * force_.topRows<3>();
-          base_block.bottomRows<3>() = base_rot.transpose() * force_.bottomRows<3>();
-          mass_.block(0, col, 6, k) = base_block;
-          mass_.block(col, 0, k, 6) = base_block.transpose();
-        }
+        if (floating)  // base angular then linear velocity, both in world axes
+          for (int a = 0; a < k; ++a) {
+            const Eigen::Vector3d angular = base_rot.transpose() * force.col(a).head<3>();
+            const Eigen::Vector3d linear = base_rot.transpose() * force.col(a).tail<3>();
+            for (int b = 0; b < 3; ++b) {
+              lower_[Entry(col + a, b)] = angular[b];
+              lower_[Entry(col + a, 3 + b)] = linear[b];
+            }
+          }
         break;
       }
       const btMultibodyLink& pl = mb.getLink(p);
       if (pl.m_dofCount > 0) {
         const int pcol = 6 + pl.m_dofOffset;
-        const Eigen::MatrixXd block = Subspace(pl).transpose() * force_;
-        mass_.block(pcol, col, pl.m_dofCount, k) = block;
-        mass_.block(col, pcol, k, pl.m_dofCount) = block.transpose();
+        const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3> block = Subspace(pl).transpose() * force;
+        for (int a = 0; a < k; ++a)
+          for (int b = 0; b < pl.m_dofCount; ++b) lower_[Entry(col + a, pcol + b)] = block(b, a);
       }
       j = p;
     }
@@ -106,21 +135,45 @@ bool JointSpaceInertia::Compute(const btMultiBody& mb, const VecX& extra_diagona
     Mat6 s0 = Mat6::Zero();
     s0.topLeftCorner<3, 3>() = base_rot;
     s0.bottomRightCorner<3, 3>() = base_rot;
-    mass_.topLeftCorner<6, 6>() = s0.transpose() * composite_[0] * s0;
+    const Mat6 base = s0.transpose() * composite_[0] * s0;
+    for (int a = 0; a < 6; ++a) {
+      diagonal_[a] = base(a, a);
+      for (int b = 0; b < a; ++b) lower_[Entry(a, b)] = base(a, b);
+    }
   }
 
-  k_ = mass_;
-  k_.diagonal().tail(n_ - 6) += extra_diagonal;
-  if (!floating) k_.topLeftCorner<6, 6>().setIdentity();  // base dofs do not exist
-  llt_.compute(k_);
-  if (llt_.info() != Eigen::Success) return false;
-  inverse_.setIdentity();
-  llt_.solveInPlace(inverse_);
-  if (!floating) {
-    inverse_.topRows<6>().setZero();
-    inverse_.leftCols<6>().setZero();
+  // K = L^T D L in place, leaves first: eliminating dof k changes only its ancestors' entries.
+  for (int k = n_ - 1; k >= first_dof_; --k) {
+    const double d = diagonal_[k];
+    if (!(d > 0.0) || !std::isfinite(d)) return false;
+    double* row = lower_.data() + row_start_[k];
+    for (int m = 0; m < depth_[k]; ++m) {
+      const int i = ancestors_[row_start_[k] + m];
+      const double a = row[m] / d;
+      diagonal_[i] -= a * row[m];
+      double* row_i = lower_.data() + row_start_[i];  // ancestors of i = row[m + 1 ...]
+      for (int p = 0; p < depth_[i]; ++p) row_i[p] -= a * row[m + 1 + p];
+      row[m] = a;
+    }
   }
-  return inverse_.allFinite();
+  return true;
+}
+
+void JointSpaceInertia::SolveInPlace(double* x) const {
+  for (int k = 0; k < first_dof_; ++k) x[k] = 0.0;
+  // L^T z = x, leaves first; zeros (the dofs a sparse Jacobian does not touch) pass nothing on.
+  for (int k = n_ - 1; k >= first_dof_; --k) {
+    const double xk = x[k];
+    if (xk == 0.0) continue;
+    for (int m = row_start_[k]; m < row_start_[k + 1]; ++m) x[ancestors_[m]] -= lower_[m] * xk;
+  }
+  for (int k = first_dof_; k < n_; ++k) x[k] /= diagonal_[k];
+  // L x = D^-1 z, root first.
+  for (int k = first_dof_; k < n_; ++k) {
+    double sum = x[k];
+    for (int m = row_start_[k]; m < row_start_[k + 1]; ++m) sum -= lower_[m] * x[ancestors_[m]];
+    x[k] = sum;
+  }
 }
 
 }  // namespace rfb::sim::bullet

@@ -5,14 +5,22 @@
 // integrator treats joint damping implicitly: (M + A + h D) dv = h f + J^T lambda. This class
 // builds K = M(q) + diag(extra) by the composite-rigid-body algorithm on Bullet's own link data
 // (in Bullet's generalized coordinates: base angular velocity in world, base COM velocity in
-// world, then the joint velocities), and its inverse, which the backend uses for
+// world, then the joint velocities) and factors it, so that the backend can solve K x = b for
 //   - the unconstrained velocity: v_u = v* - K^-1 (A + h D)(v* - v_old), where v* is Bullet's
 //     explicit step with M alone (exact: K (v_u - v_old) = M (v* - v_old));
 //   - every constraint row's response K^-1 J^T in the sequential-impulse solver.
-// With extra = 0 the inverse equals Bullet's own response (calcAccelerationDeltasMultiDof).
+// With extra = 0 the solve equals Bullet's own response (calcAccelerationDeltasMultiDof).
+//
+// Tree sparsity: K[i][j] is nonzero only when dof j is dof i, an ancestor or a descendant of it
+// in the kinematic tree (each dof's parent is the previous dof of its link, else the last dof of
+// the nearest ancestor link with dofs; the 6 base dofs form a chain at the root). Ordered parents
+// first (Bullet's order), K factors as L^T D L with L unit lower triangular of the same sparsity
+// (Featherstone, "Rigid Body Dynamics Algorithms" section 6.5): no fill-in, O(n d^2) to factor
+// and O(n d) per solve (d = tree depth in dofs; the G1: n = 35, d <= 13), instead of a dense
+// O(n^3) Cholesky and inverse. Row i of L is stored as the values for its ancestors, nearest
+// first.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
@@ -20,7 +28,6 @@ class btMultiBody;
 
 namespace rfb::sim::bullet {
 
-using MatX = Eigen::MatrixXd;
 using VecX = Eigen::VectorXd;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
@@ -31,24 +38,30 @@ class JointSpaceInertia {
 
   int size() const { return n_; }  // 6 + joint dofs
 
-  // Mass matrix at the multibody's current configuration (its link caches must be current).
-  // extra_diagonal has one entry per joint dof (armature + h * damping); the base gets none.
-  // Returns false when K is not positive definite (a moving part without mass or inertia).
+  // Builds and factors K at the multibody's current configuration (its link caches must be
+  // current). extra_diagonal has one entry per joint dof (armature + h * damping); the base
+  // gets none. Returns false when K is not positive definite (a moving part without mass or
+  // inertia).
   bool Compute(const btMultiBody& mb, const VecX& extra_diagonal);
 
-  const MatX& mass_matrix() const { return mass_; }  // M (no extra), n x n
-  const MatX& inverse() const { return inverse_; }   // K^-1; zero base rows/cols for a fixed base
+  // x <- K^-1 x in place (size() entries), with the factors of the last successful Compute. For
+  // a fixed base the base dofs do not exist: their entries are ignored and set to zero.
+  void SolveInPlace(double* x) const;
 
  private:
+  // Index of the entry for ancestor dof `ancestor` in row `dof` of lower_.
+  int Entry(int dof, int ancestor) const { return row_start_[dof] + depth_[dof] - depth_[ancestor] - 1; }
+
   int n_ = 0;
   int nlinks_ = 0;
-  std::vector<Mat6> composite_;  // [0] base, [i + 1] link i, in each link's COM frame
-  std::vector<Mat6> to_child_;   // motion transform parent -> link i
-  MatX mass_;
-  MatX k_;
-  MatX inverse_;
-  Eigen::LLT<MatX> llt_;
-  Eigen::Matrix<double, 6, Eigen::Dynamic> force_;
+  int first_dof_ = 0;              // 0 for a floating base, 6 for a fixed one (no base dofs)
+  std::vector<int> depth_;         // number of ancestor dofs
+  std::vector<int> row_start_;     // start of each dof's row in lower_ / ancestors_
+  std::vector<int> ancestors_;     // each dof's ancestors, nearest first
+  std::vector<double> lower_;      // K below the diagonal, then L, along ancestors_
+  std::vector<double> diagonal_;   // K's diagonal, then D
+  std::vector<Mat6> composite_;    // [0] base, [i + 1] link i, in each link's COM frame
+  std::vector<Mat6> to_child_;     // motion transform parent -> link i
 };
 
 }  // namespace rfb::sim::bullet

@@ -7,12 +7,14 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "sim/bullet/joint_space_inertia.h"
+
 namespace rfb::sim::bullet {
 
-int RowSolver::AddBody(btMultiBody* mb, const Eigen::MatrixXd* inverse) {
+int RowSolver::AddBody(btMultiBody* mb, const JointSpaceInertia* inertia) {
   Body b;
   b.mb = mb;
-  b.inverse = inverse;
+  b.inertia = inertia;
   b.size = 6 + mb->getNumDofs();
   b.delta = Eigen::VectorXd::Zero(b.size);
   bodies_.push_back(std::move(b));
@@ -52,15 +54,14 @@ void RowSolver::Append(int body, const double* jac, int* sparse, int* count, int
   const Body& b = bodies_[body];
   *sparse = static_cast<int>(index_.size());
   *response = static_cast<int>(response_.size());
-  response_.resize(response_.size() + b.size, 0.0);
-  Eigen::Map<Eigen::VectorXd> out(response_.data() + *response, b.size);
+  response_.insert(response_.end(), jac, jac + b.size);
   for (int k = 0; k < b.size; ++k) {
     if (jac[k] == 0.0) continue;
     index_.push_back(k);
     value_.push_back(jac[k]);
-    out.noalias() += b.inverse->col(k) * jac[k];  // K^-1 J^T
   }
   *count = static_cast<int>(index_.size()) - *sparse;
+  b.inertia->SolveInPlace(response_.data() + *response);  // K^-1 J^T
 }
 
 int RowSolver::AddRow(RowKind kind, int body_a, const double* jac_a, int body_b, const double* jac_b,

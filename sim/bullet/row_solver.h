@@ -27,6 +27,8 @@ class btManifoldPoint;
 
 namespace rfb::sim::bullet {
 
+class JointSpaceInertia;
+
 enum class RowKind { kJoint, kNormal, kFriction, kSpinning, kRolling };
 
 struct SolverRow {
@@ -48,8 +50,9 @@ struct SolverRow {
 
 class RowSolver {
  public:
-  // Registers a multibody and its inverse joint-space inertia (kept by pointer); returns its id.
-  int AddBody(btMultiBody* mb, const Eigen::MatrixXd* inverse);
+  // Registers a multibody and its joint-space inertia (kept by pointer; factored before rows
+  // are added); returns its id.
+  int AddBody(btMultiBody* mb, const JointSpaceInertia* inertia);
   int BodyId(const btMultiBody* mb) const;
 
   void BeginRows();
@@ -73,7 +76,7 @@ class RowSolver {
  private:
   struct Body {
     btMultiBody* mb = nullptr;
-    const Eigen::MatrixXd* inverse = nullptr;
+    const JointSpaceInertia* inertia = nullptr;
     int size = 0;            // 6 + dofs
     Eigen::VectorXd delta;   // velocity change accumulated by the solve
   };

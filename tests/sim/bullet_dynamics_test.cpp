@@ -237,9 +237,9 @@ TEST(BulletDynamics, StateRoundTripAndBodyStatesMatchKinematics) {
   }
 }
 
-// The backend's joint-space inverse inertia (no armature) equals Bullet's own response to unit
+// The backend's joint-space inertia solve (no armature) equals Bullet's own response to unit
 // generalized impulses (btMultiBody::calcAccelerationDeltasMultiDof).
-TEST(BulletDynamics, JointSpaceInverseMatchesBulletResponse) {
+TEST(BulletDynamics, JointSpaceSolveMatchesBulletResponse) {
   for (bool fixed : {false, true}) {
     btMultiBody mb(3, 2.0, btVector3(0.1, 0.2, 0.3), fixed, false);
     mb.setupRevolute(0, 1.0, btVector3(0.01, 0.02, 0.03), -1, btQuaternion(btVector3(1, 0, 0), 0.3),
@@ -270,7 +270,8 @@ TEST(BulletDynamics, JointSpaceInverseMatchesBulletResponse) {
       std::vector<btScalar> force(n, 0.0), out(n, 0.0);
       force[k] = 1.0;
       mb.calcAccelerationDeltasMultiDof(force.data(), out.data(), r, v);
-      for (int i = 0; i < n; ++i) EXPECT_NEAR(inertia.inverse()(i, k), out[i], 1e-10) << "fixed " << fixed << " col " << k;
+      inertia.SolveInPlace(force.data());
+      for (int i = 0; i < n; ++i) EXPECT_NEAR(force[i], out[i], 1e-10) << "fixed " << fixed << " col " << k;
     }
   }
 }
