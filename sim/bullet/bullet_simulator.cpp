@@ -14,6 +14,7 @@
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <LinearMath/btAabbUtil2.h>
 
 #include <algorithm>
 #include <cmath>
@@ -113,6 +114,50 @@ class PairFilter : public btOverlapFilterCallback {
         if (!Excluded(*excludes, x, y)) return false;
     return true;
   }
+};
+
+// Runs the narrow phase only for pairs that can touch now. Bullet keeps a broadphase pair while
+// the two objects' tree volumes (padded by 5 cm) overlap and runs its narrow phase whatever the
+// objects' current boxes; on the G1 most such pairs are neighbouring limbs, whose compound
+// algorithm then tests every child's box and finds nothing. Skipped here, with the same outcome:
+//   - pairs whose current boxes are apart: every moving collider is a compound, and a compound's
+//     algorithm only runs children whose boxes, which lie inside the compound's, overlap the
+//     other object's box;
+//   - pairs of a static plane and an object whose box lies farther above it than the
+//     speculative distance: no point of it could become a solver row.
+// Every object's box is Bullet's: the shape's, padded by the contact-breaking threshold.
+class PairDispatcher : public btCollisionDispatcher {
+ public:
+  PairDispatcher(btCollisionConfiguration* config, double speculative_distance)
+      : btCollisionDispatcher(config), speculative_distance_(speculative_distance) {
+    setNearCallback(&NearCallback);
+  }
+
+ private:
+  static void NearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher, const btDispatcherInfo& info) {
+    const btBroadphaseProxy* a = pair.m_pProxy0;
+    const btBroadphaseProxy* b = pair.m_pProxy1;
+    if (!TestAabbAgainstAabb2(a->m_aabbMin, a->m_aabbMax, b->m_aabbMin, b->m_aabbMax)) return;
+    const double reach = static_cast<PairDispatcher&>(dispatcher).speculative_distance_;
+    if (AboveStaticPlane(a, b, reach) || AboveStaticPlane(b, a, reach)) return;
+    defaultNearCallback(pair, dispatcher, info);
+  }
+
+  // Whether `plane` is a static plane and the box of `other` lies more than `reach` above it.
+  static bool AboveStaticPlane(const btBroadphaseProxy* plane, const btBroadphaseProxy* other, double reach) {
+    const auto* object = static_cast<const btCollisionObject*>(plane->m_clientObject);
+    if (object->getCollisionShape()->getShapeType() != STATIC_PLANE_PROXYTYPE) return false;
+    const auto* shape = static_cast<const btStaticPlaneShape*>(object->getCollisionShape());
+    const btTransform& pose = object->getWorldTransform();
+    const btVector3 normal = pose.getBasis() * shape->getPlaneNormal();
+    const double offset = normal.dot(pose * (shape->getPlaneNormal() * shape->getPlaneConstant()));
+    const btVector3 center = 0.5 * (other->m_aabbMin + other->m_aabbMax);
+    const btVector3 half = 0.5 * (other->m_aabbMax - other->m_aabbMin);
+    const double lowest = normal.dot(center) - half.dot(normal.absolute()) - offset;
+    return lowest > reach;
+  }
+
+  double speculative_distance_;  // m
 };
 
 // The world with the step broken into its parts, so that the backend can act between
@@ -243,7 +288,7 @@ class BulletSimulator final : public Simulator {
 
   // Bullet objects, destroyed in reverse order (the world before what it refers to).
   std::unique_ptr<btDefaultCollisionConfiguration> config_;
-  std::unique_ptr<btCollisionDispatcher> dispatcher_;
+  std::unique_ptr<PairDispatcher> dispatcher_;
   std::vector<std::unique_ptr<btCollisionAlgorithmCreateFunc>> plane_funcs_;
   std::unique_ptr<btDbvtBroadphase> broadphase_;
   PairFilter filter_;
@@ -283,7 +328,7 @@ BulletSimulator::BulletSimulator(const RobotModel& model, const SimulatorOptions
   // Convex-convex pairs (self-collision between links) get one point per step, as MuJoCo 2.2.2's
   // general convex collider gives (no perturbed extra queries).
   config_->setConvexConvexMultipointIterations(0, 0);
-  dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
+  dispatcher_ = std::make_unique<PairDispatcher>(config_.get(), settings_.speculative_distance);
   plane_funcs_ = bullet::RegisterPlaneContacts(dispatcher_.get(), settings_.speculative_distance);
   broadphase_ = std::make_unique<btDbvtBroadphase>();
   filter_.self_collision = options.self_collision;
