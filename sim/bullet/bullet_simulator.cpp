@@ -204,6 +204,18 @@ struct LinkState {
   Vec3 velocity = Vec3::Zero();   // of the COM, world
 };
 
+// A link's spatial Jacobian (6 x n: its angular velocity, then its COM's linear velocity, in
+// world axes) and K^-1 times its transpose (n x 6). A contact row at point p of the link with
+// directions (angular a, linear b) has J = jacobian^T w and K^-1 J^T = response w, with
+// w = (a + (p - com) x b, b): 6 tree solves per link that touches something, once per step,
+// instead of one per row.
+struct LinkResponse {
+  int epoch = -1;  // BulletSimulator::row_epoch_ these were built for
+  btVector3 com;   // world
+  Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> response;
+};
+
 struct Tree {
   const TreePlan* plan = nullptr;
   std::unique_ptr<btMultiBody> mb;
@@ -217,6 +229,7 @@ struct Tree {
   VecX velocity_before;                   // Bullet velocity vector at the start of the step
   VecX unconstrained_velocity;            // v_u of the Euler step (PrepareInertia's buffer)
   std::vector<LinkState> links;           // cache for queries (plan link order)
+  std::vector<LinkResponse> link_responses;  // [Bullet link + 1]; [0] the base
 };
 
 class BulletSimulator final : public Simulator {
@@ -260,8 +273,10 @@ class BulletSimulator final : public Simulator {
   void AddContact(btPersistentManifold* manifold, btManifoldPoint& cp);
   bool PointAllowed(const btPersistentManifold* manifold, const btManifoldPoint& cp) const;
   ContactMaterial Combine(int geom_a, int geom_b) const;
-  void FillJacobian(btMultiBody* mb, int link, const btVector3& point, const btVector3& angular,
-                    const btVector3& linear, std::vector<btScalar>* jac);
+  void BeginRows();
+  const LinkResponse& LinkResponseOf(Tree& tree, int link);
+  void ContactRowSide(Tree& tree, int link, const btVector3& point, const btVector3& angular, const btVector3& linear,
+                      VecX* jac, VecX* response);
   int AddContactRow(RowKind kind, btPersistentManifold* manifold, const btManifoldPoint& cp,
                     const btVector3& angular, const btVector3& linear, double* relative_velocity);
   StepStatus CheckState() const;
@@ -307,7 +322,8 @@ class BulletSimulator final : public Simulator {
   btAlignedObjectArray<btVector3> scratch_v_;
   btAlignedObjectArray<btMatrix3x3> scratch_m_;
   btAlignedObjectArray<btQuaternion> scratch_q_;
-  std::vector<btScalar> jac_a_, jac_b_;
+  int row_epoch_ = 0;  // counts BeginRows: a link response is valid in the epoch it was built
+  VecX jac_a_, jac_b_, response_a_, response_b_;
   mutable std::vector<btVector3> omega_scratch_, vel_scratch_;
 };
 
@@ -501,6 +517,11 @@ void BulletSimulator::BuildTree(int index) {
   tree.velocity_before = VecX::Zero(6 + ndof);
   tree.unconstrained_velocity = VecX::Zero(6 + ndof);
   tree.links.resize(tp.links.size());
+  tree.link_responses.resize(tp.links.size());
+  for (LinkResponse& r : tree.link_responses) {
+    r.jacobian.resize(6, 6 + ndof);
+    r.response.resize(6 + ndof, 6);
+  }
 
   // One compound collider per link that carries collision geoms.
   for (int l = 0; l <= nlinks; ++l) {
@@ -923,7 +944,7 @@ StepStatus BulletSimulator::StepOnce() {
   ApplyTorques();
   world_->UnconstrainedVelocities(dt_);
   if (!PrepareInertia()) return failed_ = StepStatus::kDiverged;
-  solver_.BeginRows();
+  BeginRows();
   AddJointRows();
   AddContactRows();
   solver_.Solve(settings_.solver_iterations, settings_.solver_residual);
@@ -1032,10 +1053,12 @@ StepStatus BulletSimulator::StepRk4() {
     SetVelocities(mb, v0 + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
     average_velocity.push_back((v0 + 2.0 * v2 + 2.0 * v3 + v4) / 6.0);
     start_positions.push_back(q0);
-    // Constraint responses at the start configuration: K = M + A (damping was explicit).
+    // Constraint responses at the start configuration: K = M + A (damping was explicit); the
+    // link world frames the contact rows use follow it too.
     if (!tree.inertia->Compute(mb, tree.armature)) return failed_ = StepStatus::kDiverged;
+    mb.forwardKinematics(scratch_q_, scratch_v_);
   }
-  solver_.BeginRows();
+  BeginRows();
   AddJointRows();
   AddContactRows();
   for (size_t t = 0; t < trees_.size(); ++t)
@@ -1062,12 +1085,12 @@ void BulletSimulator::AddJointRows() {
   for (Tree& tree : trees_) {
     btMultiBody& mb = *tree.mb;
     const int n = 6 + mb.getNumDofs();
-    jac_a_.assign(n, 0.0);
+    jac_a_.setZero(n);
     const btScalar* v = mb.getVelocityVector();
     // A row on dof `k` with Jacobian sign `s`.
     auto unit_row = [&](int k, double s, double* rel) {
       jac_a_[k] = s;
-      const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), -1, nullptr, rel);
+      const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), nullptr, -1, nullptr, nullptr, rel);
       jac_a_[k] = 0.0;
       return row;
     };
@@ -1112,7 +1135,7 @@ void BulletSimulator::AddJointRows() {
         if (gap > kLimitMargin + h * std::max(0.0, rate)) continue;
         for (int k = 0; k < 3; ++k) jac_a_[jm.dof + k] = -axis[k];
         double rel = 0;
-        const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), -1, nullptr, &rel);
+        const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), nullptr, -1, nullptr, nullptr, &rel);
         for (int k = 0; k < 3; ++k) jac_a_[jm.dof + k] = 0.0;
         if (row >= 0) set_limit(row, gap, rel);
         continue;
@@ -1172,10 +1195,56 @@ ContactMaterial BulletSimulator::Combine(int geom_a, int geom_b) const {
   return m;
 }
 
-void BulletSimulator::FillJacobian(btMultiBody* mb, int link, const btVector3& point, const btVector3& angular,
-                                   const btVector3& linear, std::vector<btScalar>* jac) {
-  jac->assign(6 + mb->getNumDofs(), 0.0);
-  mb->fillConstraintJacobianMultiDof(link, point, angular, linear, jac->data(), scratch_r_, scratch_v_, scratch_m_);
+void BulletSimulator::BeginRows() {
+  solver_.BeginRows();
+  ++row_epoch_;
+}
+
+// Built from the link world frames of the multibody's last forward kinematics (the Euler step's
+// solveExternalForces runs it; StepRk4 runs it at the start configuration).
+const LinkResponse& BulletSimulator::LinkResponseOf(Tree& tree, int link) {
+  LinkResponse& r = tree.link_responses[link + 1];
+  if (r.epoch == row_epoch_) return r;
+  r.epoch = row_epoch_;
+  const btMultiBody& mb = *tree.mb;
+  r.com = link < 0 ? mb.getBasePos() : mb.getLink(link).m_cachedWorldTransform.getOrigin();
+  r.jacobian.setZero();
+  auto set_column = [&](int column, const btVector3& angular, const btVector3& linear) {
+    r.jacobian.col(column) << angular.x(), angular.y(), angular.z(), linear.x(), linear.y(), linear.z();
+  };
+  if (!mb.hasFixedBase()) {  // base angular velocity, then base COM velocity (world)
+    const btVector3 arm = r.com - mb.getBasePos();
+    for (int i = 0; i < 3; ++i) {
+      btVector3 axis(0, 0, 0);
+      axis[i] = 1.0;
+      set_column(i, axis, axis.cross(arm));
+      set_column(3 + i, btVector3(0, 0, 0), axis);
+    }
+  }
+  for (int j = link; j >= 0; j = mb.getParent(j)) {
+    const btMultibodyLink& l = mb.getLink(j);
+    const btMatrix3x3& rotation = l.m_cachedWorldTransform.getBasis();
+    const btVector3 arm = r.com - l.m_cachedWorldTransform.getOrigin();
+    for (int d = 0; d < l.m_dofCount; ++d) {
+      const btVector3 angular = rotation * l.getAxisTop(d);
+      set_column(6 + l.m_dofOffset + d, angular, rotation * l.getAxisBottom(d) + angular.cross(arm));
+    }
+  }
+  r.response = r.jacobian.transpose();
+  for (int c = 0; c < 6; ++c) tree.inertia->SolveInPlace(r.response.col(c).data());
+  return r;
+}
+
+// One side of a contact row: the Jacobian of the velocity of `point` (on `link`) along
+// (angular, linear), and its response.
+void BulletSimulator::ContactRowSide(Tree& tree, int link, const btVector3& point, const btVector3& angular,
+                                     const btVector3& linear, VecX* jac, VecX* response) {
+  const LinkResponse& r = LinkResponseOf(tree, link);
+  const btVector3 moment = angular + (point - r.com).cross(linear);
+  Eigen::Matrix<double, 6, 1> w;
+  w << moment.x(), moment.y(), moment.z(), linear.x(), linear.y(), linear.z();
+  jac->noalias() = r.jacobian.transpose() * w;
+  response->noalias() = r.response * w;
 }
 
 // One row for a contact direction: the velocity of A relative to B along (angular, linear),
@@ -1184,20 +1253,24 @@ int BulletSimulator::AddContactRow(RowKind kind, btPersistentManifold* m, const 
                                    const btVector3& angular, const btVector3& linear, double* rel) {
   const ColliderInfo& ia = InfoOf(m->getBody0());
   const ColliderInfo& ib = InfoOf(m->getBody1());
-  btMultiBody* mba = ia.tree >= 0 ? trees_[ia.tree].mb.get() : nullptr;
-  btMultiBody* mbb = ib.tree >= 0 ? trees_[ib.tree].mb.get() : nullptr;
-  const int la = mba ? static_cast<const btMultiBodyLinkCollider*>(m->getBody0())->m_link : -1;
-  const int lb = mbb ? static_cast<const btMultiBodyLinkCollider*>(m->getBody1())->m_link : -1;
-  if (mba) FillJacobian(mba, la, cp.getPositionWorldOnA(), angular, linear, &jac_a_);
-  if (mbb) FillJacobian(mbb, lb, cp.getPositionWorldOnB(), -angular, -linear, &jac_b_);
-  if (mba && mbb && mba == mbb) {  // self-contact: one Jacobian on one multibody
-    for (size_t k = 0; k < jac_a_.size(); ++k) jac_a_[k] += jac_b_[k];
-    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), -1, nullptr, rel);
+  const bool has_a = ia.tree >= 0, has_b = ib.tree >= 0;
+  if (has_a)
+    ContactRowSide(trees_[ia.tree], static_cast<const btMultiBodyLinkCollider*>(m->getBody0())->m_link,
+                   cp.getPositionWorldOnA(), angular, linear, &jac_a_, &response_a_);
+  if (has_b)
+    ContactRowSide(trees_[ib.tree], static_cast<const btMultiBodyLinkCollider*>(m->getBody1())->m_link,
+                   cp.getPositionWorldOnB(), -angular, -linear, &jac_b_, &response_b_);
+  if (has_a && has_b && ia.tree == ib.tree) {  // self-contact: one Jacobian on one multibody
+    jac_a_ += jac_b_;
+    response_a_ += response_b_;
+    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), response_a_.data(), -1, nullptr, nullptr, rel);
   }
-  if (mba)
-    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), mbb ? trees_[ib.tree].solver_body : -1,
-                          mbb ? jac_b_.data() : nullptr, rel);
-  if (mbb) return solver_.AddRow(kind, trees_[ib.tree].solver_body, jac_b_.data(), -1, nullptr, rel);
+  if (has_a)
+    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), response_a_.data(),
+                          has_b ? trees_[ib.tree].solver_body : -1, has_b ? jac_b_.data() : nullptr,
+                          has_b ? response_b_.data() : nullptr, rel);
+  if (has_b)
+    return solver_.AddRow(kind, trees_[ib.tree].solver_body, jac_b_.data(), response_b_.data(), -1, nullptr, nullptr, rel);
   return -1;
 }
 

@@ -2,6 +2,7 @@
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace rfb::sim::bullet {
@@ -65,12 +66,23 @@ JointSpaceInertia::JointSpaceInertia(const btMultiBody& mb)
     for (int d = 0; d < link.m_dofCount; ++d) parent[first + d] = d == 0 ? inboard : first + d - 1;
     last_dof[i] = link.m_dofCount > 0 ? first + link.m_dofCount - 1 : inboard;
   }
+  run_start_.assign(n_ + 1, 0);
   for (int k = first_dof_; k < n_; ++k) {
     row_start_[k] = static_cast<int>(ancestors_.size());
     for (int a = parent[k]; a >= 0; a = parent[a]) ancestors_.push_back(a);
+    std::reverse(ancestors_.begin() + row_start_[k], ancestors_.end());
     depth_[k] = static_cast<int>(ancestors_.size()) - row_start_[k];
+    run_start_[k] = static_cast<int>(runs_.size());
+    for (int m = 0; m < depth_[k]; ++m) {
+      const int a = ancestors_[row_start_[k] + m];
+      if (runs_.size() > static_cast<size_t>(run_start_[k]) && runs_.back().first + runs_.back().count == a)
+        ++runs_.back().count;
+      else
+        runs_.push_back({a, 1, m});
+    }
   }
   row_start_[n_] = static_cast<int>(ancestors_.size());
+  run_start_[n_] = static_cast<int>(runs_.size());
   lower_.assign(ancestors_.size(), 0.0);
 }
 
@@ -143,16 +155,17 @@ bool JointSpaceInertia::Compute(const btMultiBody& mb, const VecX& extra_diagona
   }
 
   // K = L^T D L in place, leaves first: eliminating dof k changes only its ancestors' entries.
+  // Ancestor i sits at position depth(i) of row k, and its own ancestors are the row before it.
   for (int k = n_ - 1; k >= first_dof_; --k) {
     const double d = diagonal_[k];
     if (!(d > 0.0) || !std::isfinite(d)) return false;
     double* row = lower_.data() + row_start_[k];
-    for (int m = 0; m < depth_[k]; ++m) {
+    for (int m = depth_[k] - 1; m >= 0; --m) {
       const int i = ancestors_[row_start_[k] + m];
       const double a = row[m] / d;
       diagonal_[i] -= a * row[m];
-      double* row_i = lower_.data() + row_start_[i];  // ancestors of i = row[m + 1 ...]
-      for (int p = 0; p < depth_[i]; ++p) row_i[p] -= a * row[m + 1 + p];
+      double* row_i = lower_.data() + row_start_[i];
+      for (int p = 0; p < m; ++p) row_i[p] -= a * row[p];
       row[m] = a;
     }
   }
@@ -165,13 +178,21 @@ void JointSpaceInertia::SolveInPlace(double* x) const {
   for (int k = n_ - 1; k >= first_dof_; --k) {
     const double xk = x[k];
     if (xk == 0.0) continue;
-    for (int m = row_start_[k]; m < row_start_[k + 1]; ++m) x[ancestors_[m]] -= lower_[m] * xk;
+    const double* row = lower_.data() + row_start_[k];
+    for (int r = run_start_[k]; r < run_start_[k + 1]; ++r) {
+      const Run& run = runs_[r];
+      for (int t = 0; t < run.count; ++t) x[run.first + t] -= row[run.offset + t] * xk;
+    }
   }
   for (int k = first_dof_; k < n_; ++k) x[k] /= diagonal_[k];
   // L x = D^-1 z, root first.
   for (int k = first_dof_; k < n_; ++k) {
+    const double* row = lower_.data() + row_start_[k];
     double sum = x[k];
-    for (int m = row_start_[k]; m < row_start_[k + 1]; ++m) sum -= lower_[m] * x[ancestors_[m]];
+    for (int r = run_start_[k]; r < run_start_[k + 1]; ++r) {
+      const Run& run = runs_[r];
+      for (int t = 0; t < run.count; ++t) sum -= row[run.offset + t] * x[run.first + t];
+    }
     x[k] = sum;
   }
 }

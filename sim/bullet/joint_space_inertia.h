@@ -17,8 +17,10 @@
 // first (Bullet's order), K factors as L^T D L with L unit lower triangular of the same sparsity
 // (Featherstone, "Rigid Body Dynamics Algorithms" section 6.5): no fill-in, O(n d^2) to factor
 // and O(n d) per solve (d = tree depth in dofs; the G1: n = 35, d <= 13), instead of a dense
-// O(n^3) Cholesky and inverse. Row i of L is stored as the values for its ancestors, nearest
-// first.
+// O(n^3) Cholesky and inverse. Row i of L is stored as the values for its ancestors in
+// ascending order, so an ancestor's own ancestors are a prefix of the row; in Bullet's order the
+// ancestors of a dof are a few runs of consecutive dofs (base, then each link chain), so the
+// solves work on contiguous blocks.
 #pragma once
 
 #include <Eigen/Core>
@@ -50,14 +52,20 @@ class JointSpaceInertia {
 
  private:
   // Index of the entry for ancestor dof `ancestor` in row `dof` of lower_.
-  int Entry(int dof, int ancestor) const { return row_start_[dof] + depth_[dof] - depth_[ancestor] - 1; }
+  int Entry(int dof, int ancestor) const { return row_start_[dof] + depth_[ancestor]; }
+
+  struct Run {  // consecutive ancestors [first, first + count), at lower_[row start + offset...]
+    int first = 0, count = 0, offset = 0;
+  };
 
   int n_ = 0;
   int nlinks_ = 0;
   int first_dof_ = 0;              // 0 for a floating base, 6 for a fixed one (no base dofs)
   std::vector<int> depth_;         // number of ancestor dofs
   std::vector<int> row_start_;     // start of each dof's row in lower_ / ancestors_
-  std::vector<int> ancestors_;     // each dof's ancestors, nearest first
+  std::vector<int> ancestors_;     // each dof's ancestors, ascending
+  std::vector<Run> runs_;          // each dof's ancestors as runs, from run_start_[dof]
+  std::vector<int> run_start_;
   std::vector<double> lower_;      // K below the diagonal, then L, along ancestors_
   std::vector<double> diagonal_;   // K's diagonal, then D
   std::vector<Mat6> composite_;    // [0] base, [i + 1] link i, in each link's COM frame

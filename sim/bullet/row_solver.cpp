@@ -50,37 +50,42 @@ void RowSolver::BeginRows() {
   for (Body& b : bodies_) b.delta.setZero();
 }
 
-void RowSolver::Append(int body, const double* jac, int* sparse, int* count, int* response) {
+void RowSolver::Append(int body, const double* jac, const double* given_response, int* sparse, int* count,
+                       int* response) {
   const Body& b = bodies_[body];
   *sparse = static_cast<int>(index_.size());
   *response = static_cast<int>(response_.size());
-  response_.insert(response_.end(), jac, jac + b.size);
   for (int k = 0; k < b.size; ++k) {
     if (jac[k] == 0.0) continue;
     index_.push_back(k);
     value_.push_back(jac[k]);
   }
   *count = static_cast<int>(index_.size()) - *sparse;
-  b.inertia->SolveInPlace(response_.data() + *response);  // K^-1 J^T
+  if (given_response) {
+    response_.insert(response_.end(), given_response, given_response + b.size);
+  } else {
+    response_.insert(response_.end(), jac, jac + b.size);
+    b.inertia->SolveInPlace(response_.data() + *response);  // K^-1 J^T
+  }
 }
 
-int RowSolver::AddRow(RowKind kind, int body_a, const double* jac_a, int body_b, const double* jac_b,
-                      double* relative_velocity) {
+int RowSolver::AddRow(RowKind kind, int body_a, const double* jac_a, const double* response_a, int body_b,
+                      const double* jac_b, const double* response_b, double* relative_velocity) {
   SolverRow row;
   row.body_a = body_a;
   row.body_b = body_b;
   const size_t index_mark = index_.size(), response_mark = response_.size();
   double denominator = 0.0, velocity = 0.0;
-  auto add = [&](int body, const double* jac, int* sparse, int* count, int* response) {
-    Append(body, jac, sparse, count, response);
+  auto add = [&](int body, const double* jac, const double* given_response, int* sparse, int* count, int* response) {
+    Append(body, jac, given_response, sparse, count, response);
     const btScalar* v = bodies_[body].mb->getVelocityVector();
     for (int k = *sparse; k < *sparse + *count; ++k) {
       denominator += value_[k] * response_[*response + index_[k]];
       velocity += value_[k] * v[index_[k]];
     }
   };
-  add(body_a, jac_a, &row.sparse_a, &row.count_a, &row.response_a);
-  if (body_b >= 0) add(body_b, jac_b, &row.sparse_b, &row.count_b, &row.response_b);
+  add(body_a, jac_a, response_a, &row.sparse_a, &row.count_a, &row.response_a);
+  if (body_b >= 0) add(body_b, jac_b, response_b, &row.sparse_b, &row.count_b, &row.response_b);
   if (!(denominator > 1e-12)) {  // no effective mass (a fixed base, a degenerate direction)
     index_.resize(index_mark);
     value_.resize(index_mark);

@@ -58,10 +58,12 @@ class RowSolver {
   void BeginRows();
 
   // Appends a row with dense Jacobian rows jac_a (6 + dofs entries of body a) and optionally
-  // jac_b (another body; -1 for a static partner). Computes the response and the diagonal;
-  // returns the row's index in its list, or -1 when the row has no effective mass (nothing is
-  // appended). *relative_velocity gets J v.
-  int AddRow(RowKind kind, int body_a, const double* jac_a, int body_b, const double* jac_b, double* relative_velocity);
+  // jac_b (another body; -1 for a static partner), with their responses K^-1 J^T when the
+  // caller has them (response_a/b; nullptr: solved here). Computes the diagonal; returns the
+  // row's index in its list, or -1 when the row has no effective mass (nothing is appended).
+  // *relative_velocity gets J v.
+  int AddRow(RowKind kind, int body_a, const double* jac_a, const double* response_a, int body_b, const double* jac_b,
+             const double* response_b, double* relative_velocity);
   // A row that touches nothing (keeps friction rows paired with normal rows).
   int AddEmptyRow(RowKind kind);
 
@@ -81,7 +83,7 @@ class RowSolver {
     Eigen::VectorXd delta;   // velocity change accumulated by the solve
   };
   std::vector<SolverRow>& List(RowKind kind);
-  void Append(int body, const double* jac, int* sparse, int* count, int* response);
+  void Append(int body, const double* jac, const double* given_response, int* sparse, int* count, int* response);
   double Dot(const SolverRow& row) const;  // J * delta v
   void Apply(const SolverRow& row, double impulse);
   double SolveRow(SolverRow& row);
