@@ -170,15 +170,6 @@ class StepWorld : public btMultiBodyDynamicsWorld {
     getDispatchInfo().m_stepCount = 0;
     performDiscreteCollisionDetection();
   }
-  // Gravity and joint torques through Featherstone's algorithm: v* = v + h M^-1 (tau - c).
-  // Bullet adds gravity inside solveExternalForces, or in applyGravity when it was built with
-  // BT_USE_VIRTUAL_CLEARFORCES_AND_GRAVITY; calling both is right either way (each adds it only
-  // in its own configuration).
-  void UnconstrainedVelocities(double dt) {
-    getSolverInfo().m_timeStep = dt;
-    applyGravity();
-    solveExternalForces(getSolverInfo());
-  }
   void IntegratePositions(double dt) { integrateMultiBodyTransforms(dt); }
 };
 
@@ -226,8 +217,8 @@ struct Tree {
   VecX armature, damping, frictionloss;  // per Bullet joint dof
   VecX extra_inertia;                     // armature + h * damping
   bool has_extra_inertia = false;
-  VecX velocity_before;                   // Bullet velocity vector at the start of the step
-  VecX unconstrained_velocity;            // v_u of the Euler step (PrepareInertia's buffer)
+  VecX velocity_before;                   // Bullet velocity vector at the start of an RK4 step's solve
+  VecX unconstrained_velocity;            // v_u of the Euler step (UnconstrainedVelocities' buffer)
   std::vector<LinkState> links;           // cache for queries (plan link order)
   std::vector<LinkResponse> link_responses;  // [Bullet link + 1]; [0] the base
 };
@@ -264,9 +255,8 @@ class BulletSimulator final : public Simulator {
 
   StepStatus StepOnce();
   StepStatus StepRk4();
-  void ApplyTorques();
   void AddJointForces(Tree& tree);
-  bool PrepareInertia();
+  bool UnconstrainedVelocities();
   VecX SmoothAcceleration(Tree& tree);
   void AddJointRows();
   void AddContactRows();
@@ -904,33 +894,32 @@ void BulletSimulator::AddJointForces(Tree& tree) {
   }
 }
 
-void BulletSimulator::ApplyTorques() {
+// The Euler step's unconstrained velocity of every tree, with armature and implicit damping:
+// K (v_u - v) = h Q with K = M + A + h D and Q = tau - C(q, v) (gravity, the command, the
+// passive joint forces: the damping in Q is the explicit -D v, which K makes implicit). Bullet's
+// own explicit step (its articulated-body algorithm, v* = v + h M^-1 Q) is not needed: the
+// factored K gives v_u in one solve and stays for the constraint rows. Leaves the link world
+// frames current for the rows (LinkResponseOf) and no forces on the multibodies.
+bool BulletSimulator::UnconstrainedVelocities() {
   for (Tree& tree : trees_) {
     btMultiBody& mb = *tree.mb;
-    mb.clearForcesAndTorques();  // Bullet clears them after the step only in some builds
-    tree.velocity_before = Eigen::Map<const VecX>(mb.getVelocityVector(), 6 + mb.getNumDofs());
+    mb.clearForcesAndTorques();
+    if (!mb.hasFixedBase()) mb.addBaseForce(Bt(gravity_) * mb.getBaseMass());
+    for (int i = 0; i < mb.getNumLinks(); ++i) mb.addLinkForce(i, Bt(gravity_) * mb.getLinkMass(i));
     AddJointForces(tree);
-  }
-}
-
-bool BulletSimulator::PrepareInertia() {
-  for (Tree& tree : trees_) {
-    btMultiBody& mb = *tree.mb;
     if (!tree.inertia->Compute(mb, tree.extra_inertia)) return false;
-    if (!tree.has_extra_inertia) continue;
-    // v_u = v* - K^-1 (A + h D)(v* - v_old): K (v_u - v_old) = M (v* - v_old) = h (tau - c).
-    const int n = 6 + mb.getNumDofs();
-    Eigen::Map<const VecX> v_star(mb.getVelocityVector(), n);
     VecX& v = tree.unconstrained_velocity;
-    v.head<6>().setZero();
-    v.tail(n - 6) = tree.extra_inertia.cwiseProduct(v_star.tail(n - 6) - tree.velocity_before.tail(n - 6));
+    tree.inertia->GeneralizedForce(mb, v.data());
+    v *= dt_;
     tree.inertia->SolveInPlace(v.data());
-    v = v_star - v;
+    v += Eigen::Map<const VecX>(mb.getVelocityVector(), v.size());
     if (!mb.hasFixedBase()) {
       mb.setBaseOmega(btVector3(v[0], v[1], v[2]));
       mb.setBaseVel(btVector3(v[3], v[4], v[5]));
     }
     for (int i = 0; i < mb.getNumLinks(); ++i) mb.setJointVelMultiDof(i, v.data() + 6 + mb.getLink(i).m_dofOffset);
+    mb.clearForcesAndTorques();
+    mb.forwardKinematics(scratch_q_, scratch_v_);
   }
   return true;
 }
@@ -941,9 +930,7 @@ StepStatus BulletSimulator::StepOnce() {
   if (model_.options.integrator == Integrator::kRK4) return StepRk4();
   ClearContacts();  // contacts are regenerated from the current state: no history
   world_->Collide(dt_);
-  ApplyTorques();
-  world_->UnconstrainedVelocities(dt_);
-  if (!PrepareInertia()) return failed_ = StepStatus::kDiverged;
+  if (!UnconstrainedVelocities()) return failed_ = StepStatus::kDiverged;
   BeginRows();
   AddJointRows();
   AddContactRows();
@@ -1200,8 +1187,8 @@ void BulletSimulator::BeginRows() {
   ++row_epoch_;
 }
 
-// Built from the link world frames of the multibody's last forward kinematics (the Euler step's
-// solveExternalForces runs it; StepRk4 runs it at the start configuration).
+// Built from the link world frames of the multibody's last forward kinematics (run by
+// UnconstrainedVelocities, and by StepRk4 at the start configuration).
 const LinkResponse& BulletSimulator::LinkResponseOf(Tree& tree, int link) {
   LinkResponse& r = tree.link_responses[link + 1];
   if (r.epoch == row_epoch_) return r;

@@ -1,6 +1,7 @@
 #include "sim/bullet/joint_space_inertia.h"
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -33,6 +34,23 @@ Mat6 LinkInertia(double mass, const btVector3& moments) {
   return out;
 }
 
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+// Spatial cross products (angular; linear): v x m for motion vectors, v x* f for forces.
+Vec6 CrossMotion(const Vec6& v, const Vec6& m) {
+  Vec6 out;
+  out.head<3>() = v.head<3>().cross(m.head<3>());
+  out.tail<3>() = v.head<3>().cross(m.tail<3>()) + v.tail<3>().cross(m.head<3>());
+  return out;
+}
+
+Vec6 CrossForce(const Vec6& v, const Vec6& f) {
+  Vec6 out;
+  out.head<3>() = v.head<3>().cross(f.head<3>()) + v.tail<3>().cross(f.tail<3>());
+  out.tail<3>() = v.head<3>().cross(f.tail<3>());
+  return out;
+}
+
 // Motion subspace of link i: one column per dof, (angular; linear) in the link frame.
 LinkBlock Subspace(const btMultibodyLink& link) {
   LinkBlock s(6, link.m_dofCount);
@@ -53,7 +71,11 @@ JointSpaceInertia::JointSpaceInertia(const btMultiBody& mb)
       row_start_(n_ + 1, 0),
       diagonal_(n_, 0.0),
       composite_(nlinks_ + 1),
-      to_child_(nlinks_) {
+      to_child_(nlinks_),
+      velocity_(nlinks_ + 1),
+      bias_acceleration_(nlinks_ + 1),
+      force_(nlinks_ + 1),
+      world_to_link_(nlinks_ + 1) {
   // Parent dof of every dof (-1 at the root), then each dof's ancestor list.
   std::vector<int> parent(n_, -1);
   for (int k = first_dof_ + 1; k < 6; ++k) parent[k] = k - 1;
@@ -194,6 +216,52 @@ void JointSpaceInertia::SolveInPlace(double* x) const {
       for (int t = 0; t < run.count; ++t) sum -= row[run.offset + t] * x[run.first + t];
     }
     x[k] = sum;
+  }
+}
+
+void JointSpaceInertia::GeneralizedForce(const btMultiBody& mb, double* out) {
+  const bool floating = first_dof_ == 0;
+  // Net force on a body at zero acceleration: I a + v x* I v - (applied force and torque).
+  auto net_force = [](const Mat6& inertia, const Vec6& v, const Vec6& a, const Eigen::Matrix3d& world_to_body,
+                      const btVector3& force, const btVector3& torque) {
+    Vec6 applied;
+    applied << world_to_body * ToEigen(torque), world_to_body * ToEigen(force);
+    return Vec6(inertia * a + CrossForce(v, inertia * v) - applied);
+  };
+  // Base: velocity (omega, COM velocity) in its frame; zero generalized acceleration means a
+  // constant world COM velocity, whose spatial acceleration is (0, -omega x v).
+  world_to_link_[0] = ToEigen(btMatrix3x3(mb.getWorldToBaseRot()));
+  const Eigen::Matrix3d& base_rot = world_to_link_[0];
+  const Eigen::Vector3d omega = ToEigen(mb.getBaseOmega()), v = ToEigen(mb.getBaseVel());
+  velocity_[0].setZero();
+  bias_acceleration_[0].setZero();
+  if (floating) {
+    velocity_[0] << base_rot * omega, base_rot * v;
+    bias_acceleration_[0].tail<3>() = -(base_rot * omega.cross(v));
+  }
+  force_[0] = net_force(LinkInertia(mb.getBaseMass(), mb.getBaseInertia()), velocity_[0], bias_acceleration_[0], base_rot, mb.getBaseForce(),
+                        mb.getBaseTorque());
+  for (int i = 0; i < nlinks_; ++i) {
+    const btMultibodyLink& link = mb.getLink(i);
+    const int p = mb.getParent(i) + 1;
+    const LinkBlock s = Subspace(link);
+    const Vec6 joint_velocity = s * Eigen::Map<const Eigen::VectorXd>(mb.getJointVelMultiDof(i), link.m_dofCount);
+    velocity_[i + 1] = to_child_[i] * velocity_[p] + joint_velocity;
+    bias_acceleration_[i + 1] = to_child_[i] * bias_acceleration_[p] + CrossMotion(velocity_[i + 1], joint_velocity);
+    world_to_link_[i + 1] = to_child_[i].topLeftCorner<3, 3>() * world_to_link_[p];
+    force_[i + 1] = net_force(LinkInertia(link.m_mass, link.m_inertiaLocal), velocity_[i + 1], bias_acceleration_[i + 1], world_to_link_[i + 1],
+                              mb.getLinkForce(i), mb.getLinkTorque(i));
+  }
+  for (int i = nlinks_ - 1; i >= 0; --i) {
+    const btMultibodyLink& link = mb.getLink(i);
+    const LinkBlock s = Subspace(link);
+    for (int d = 0; d < link.m_dofCount; ++d)
+      out[6 + link.m_dofOffset + d] = link.m_jointTorque[d] - s.col(d).dot(force_[i + 1]);
+    force_[mb.getParent(i) + 1] += to_child_[i].transpose() * force_[i + 1];
+  }
+  for (int k = 0; k < 3; ++k) {
+    out[k] = floating ? -(base_rot.transpose() * force_[0].head<3>())[k] : 0.0;
+    out[3 + k] = floating ? -(base_rot.transpose() * force_[0].tail<3>())[k] : 0.0;
   }
 }
 

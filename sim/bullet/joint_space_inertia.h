@@ -6,8 +6,9 @@
 // builds K = M(q) + diag(extra) by the composite-rigid-body algorithm on Bullet's own link data
 // (in Bullet's generalized coordinates: base angular velocity in world, base COM velocity in
 // world, then the joint velocities) and factors it, so that the backend can solve K x = b for
-//   - the unconstrained velocity: v_u = v* - K^-1 (A + h D)(v* - v_old), where v* is Bullet's
-//     explicit step with M alone (exact: K (v_u - v_old) = M (v* - v_old));
+//   - the unconstrained velocity: K (v_u - v) = h Q, with Q = tau - C(q, v) the generalized
+//     force by Newton-Euler (GeneralizedForce); with extra = 0 this is Bullet's own explicit step
+//     v* = v + h M^-1 Q (its articulated-body algorithm), which the backend therefore skips;
 //   - every constraint row's response K^-1 J^T in the sequential-impulse solver.
 // With extra = 0 the solve equals Bullet's own response (calcAccelerationDeltasMultiDof).
 //
@@ -50,6 +51,14 @@ class JointSpaceInertia {
   // a fixed base the base dofs do not exist: their entries are ignored and set to zero.
   void SolveInPlace(double* x) const;
 
+  // The generalized force Q = tau - C(q, v) at the multibody's current state (size() entries),
+  // so that M(q) qdd = Q without constraints: the joint torques and the base and link forces
+  // and torques the multibody holds (world axes, at the COMs; gravity is one), less the
+  // velocity-product terms (Coriolis, centrifugal, gyroscopic), by the recursive Newton-Euler
+  // algorithm with zero acceleration. Bullet's explicit step (its articulated-body algorithm) is
+  // v* = v + h M^-1 Q. Uses the link transforms of the last Compute (same configuration).
+  void GeneralizedForce(const btMultiBody& mb, double* out);
+
  private:
   // Index of the entry for ancestor dof `ancestor` in row `dof` of lower_.
   int Entry(int dof, int ancestor) const { return row_start_[dof] + depth_[ancestor]; }
@@ -70,6 +79,9 @@ class JointSpaceInertia {
   std::vector<double> diagonal_;   // K's diagonal, then D
   std::vector<Mat6> composite_;    // [0] base, [i + 1] link i, in each link's COM frame
   std::vector<Mat6> to_child_;     // motion transform parent -> link i
+  // GeneralizedForce's per-link buffers ([0] base, [i + 1] link i, link frames).
+  std::vector<Eigen::Matrix<double, 6, 1>> velocity_, bias_acceleration_, force_;
+  std::vector<Eigen::Matrix3d> world_to_link_;
 };
 
 }  // namespace rfb::sim::bullet

@@ -276,6 +276,65 @@ TEST(BulletDynamics, JointSpaceSolveMatchesBulletResponse) {
   }
 }
 
+// Bullet's explicit step (its articulated-body algorithm: joint torques, link forces, gravity,
+// velocity-product terms) equals v + h M^-1 Q with the backend's Newton-Euler generalized force Q
+// and its own inertia solve, on a moving chain with hinge, ball and slide joints.
+TEST(BulletDynamics, GeneralizedForceMatchesBulletExplicitStep) {
+  for (bool fixed : {false, true}) {
+    btMultiBody mb(3, 2.0, btVector3(0.1, 0.2, 0.3), fixed, false);
+    mb.setupRevolute(0, 1.0, btVector3(0.01, 0.02, 0.03), -1, btQuaternion(btVector3(1, 0, 0), 0.3),
+                     btVector3(0, 1, 0), btVector3(0.1, 0.0, 0.2), btVector3(0.0, 0.05, -0.1), false);
+    mb.setupSpherical(1, 0.5, btVector3(0.002, 0.003, 0.004), 0, btQuaternion(btVector3(0, 0, 1), -0.4),
+                      btVector3(0.0, 0.1, -0.2), btVector3(0.05, 0.0, 0.0), false);
+    mb.setupPrismatic(2, 0.3, btVector3(0.001, 0.001, 0.002), 1, btQuaternion(btVector3(0, 1, 0), 0.2),
+                      btVector3(0.6, 0.8, 0.0), btVector3(0.02, 0.0, 0.1), btVector3(0.0, 0.0, 0.05), false);
+    mb.finalizeMultiDof();
+    mb.setLinearDamping(0);
+    mb.setAngularDamping(0);
+    mb.setMaxCoordinateVelocity(BT_LARGE_FLOAT);
+    mb.setUseGyroTerm(true);
+    mb.setBasePos(btVector3(0.1, 0.2, 0.3));
+    mb.setWorldToBaseRot(btQuaternion(btVector3(1, 2, 3).normalized(), 0.8));
+    const double q0 = 0.4, q2 = 0.07;
+    const btQuaternion ball(btVector3(0, 1, 1).normalized(), 0.6);
+    const double q1[4] = {ball.x(), ball.y(), ball.z(), ball.w()};
+    mb.setJointPosMultiDof(0, &q0);
+    mb.setJointPosMultiDof(1, q1);
+    mb.setJointPosMultiDof(2, &q2);
+    const int n = 6 + mb.getNumDofs();
+    std::vector<double> v0(n);
+    for (int k = 0; k < n; ++k) v0[k] = fixed && k < 6 ? 0.0 : 0.7 * std::sin(1.3 * k + 0.2);
+    const double dt = 0.01;
+    const btVector3 gravity(0.3, -0.2, -9.81);
+    auto load = [&] {
+      mb.clearForcesAndTorques();
+      mb.addBaseForce(gravity * mb.getBaseMass() + btVector3(0.5, 0.0, 0.1));
+      mb.addBaseTorque(btVector3(0.0, 0.02, -0.01));
+      for (int i = 0; i < mb.getNumLinks(); ++i) {
+        mb.addLinkForce(i, gravity * mb.getLinkMass(i) + btVector3(0.0, 0.1 * i, 0.0));
+        mb.addLinkTorque(i, btVector3(0.01 * i, 0.0, 0.003));
+        for (int d = 0; d < mb.getLink(i).m_dofCount; ++d) mb.addJointTorqueMultiDof(i, d, 0.05 * (i + 1) - 0.02 * d);
+      }
+    };
+    btAlignedObjectArray<btScalar> r;
+    btAlignedObjectArray<btVector3> v;
+    btAlignedObjectArray<btMatrix3x3> mats;
+    btAlignedObjectArray<btQuaternion> wq;
+    mb.forwardKinematics(wq, v);
+    bullet::JointSpaceInertia inertia(mb);
+    ASSERT_TRUE(inertia.Compute(mb, VecX::Zero(mb.getNumDofs())));
+    for (int k = 0; k < n; ++k) const_cast<btScalar*>(mb.getVelocityVector())[k] = v0[k];
+    load();
+    std::vector<double> expected(n);
+    inertia.GeneralizedForce(mb, expected.data());
+    inertia.SolveInPlace(expected.data());
+    for (int k = 0; k < n; ++k) expected[k] = v0[k] + dt * expected[k];
+    mb.computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt, r, v, mats, false, false, false);
+    for (int k = fixed ? 6 : 0; k < n; ++k)
+      EXPECT_NEAR(mb.getVelocityVector()[k], expected[k], 1e-10) << "fixed " << fixed << " dof " << k;
+  }
+}
+
 // No gravity, no contact, no damping: a floating chain with armature, spun up, keeps its
 // momentum, with and without internal joint torques (nothing pushes the root). Both engines
 // integrate with first-order steps whose momentum error per step is ~(|omega| h)^2, so the
