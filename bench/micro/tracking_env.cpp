@@ -6,6 +6,11 @@
 // Counters: policy_steps_per_s (world control steps per wall second, all worlds together) and
 // sim_steps_per_s (x decimation). Args: worlds, threads.
 // The simulation's own share: bench_sim_bullet's BM_BulletStep (raw steps per second).
+// Measured (2-core VM shared with other jobs, load ~6; medians of 5 repetitions, CPU time of the
+// stepping thread): 16 worlds on 1 thread ~5.4k policy steps/s (~22k simulation steps/s; 3.1k
+// before the Bullet backend's tree-sparse inertia, Newton-Euler forces and per-link contact
+// responses). perf: ~95% of the step is StepWithPd (simulation and PD), ~5% the environment's
+// own terms (frame, rewards, observations, resets).
 #include <benchmark/benchmark.h>
 
 #include <cmath>

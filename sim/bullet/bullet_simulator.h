@@ -44,6 +44,16 @@
 // engines is 0.0017 rad (project G1) and 0.0022 rad (mjlab capsule G1); lumping the armature
 // into the link inertia about the joint axis instead gives 0.039 and 0.070 rad, and without
 // armature explicit PD diverges within 0.5 s.
+//
+// Speed. Per Euler step, one tree-sparse L^T D L factorisation of K serves everything
+// (joint_space_inertia.h): the unconstrained velocity is one solve with Newton-Euler forces
+// (Bullet's own articulated-body pass is not run) and each link in contact gets 6 solves from
+// which all its rows' Jacobians and responses are combined (Bullet's per-row Jacobian is not
+// used); the narrow phase skips pairs whose current boxes are apart. Project G1 standing on the
+// ground at 5 ms: ~28k steps/s of one thread's CPU time (bench_sim_bullet BM_BulletStep/0;
+// ~16k with a dense Cholesky, an explicit inverse and Bullet's pass). In the tracking
+// environment's step the inertia build takes ~22%, collision ~21%, contact rows ~19%, the
+// row solve ~14%, Newton-Euler ~7% (bench/micro/tracking_env.cpp).
 #pragma once
 
 #include <memory>
