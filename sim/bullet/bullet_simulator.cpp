@@ -160,8 +160,8 @@ class PairDispatcher : public btCollisionDispatcher {
   double speculative_distance_;  // m
 };
 
-// The world with the step broken into its parts, so that the backend can act between
-// Bullet's unconstrained velocity update and the constraint solve.
+// The world with the step broken into its parts: Bullet's collision detection and position
+// integration, around the backend's own unconstrained velocity and constraint solve.
 class StepWorld : public btMultiBodyDynamicsWorld {
  public:
   using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
@@ -216,7 +216,6 @@ struct Tree {
   std::vector<JointMap> joints;
   VecX armature, damping, frictionloss;  // per Bullet joint dof
   VecX extra_inertia;                     // armature + h * damping
-  bool has_extra_inertia = false;
   VecX velocity_before;                   // Bullet velocity vector at the start of an RK4 step's solve
   VecX unconstrained_velocity;            // v_u of the Euler step (UnconstrainedVelocities' buffer)
   std::vector<LinkState> links;           // cache for queries (plan link order)
@@ -502,7 +501,6 @@ void BulletSimulator::BuildTree(int index) {
     tree.joints.push_back(jm);
   }
   tree.extra_inertia = tree.armature + dt_ * tree.damping;
-  tree.has_extra_inertia = ndof > 0 && tree.extra_inertia.maxCoeff() > 0.0;
   tree.inertia = std::make_unique<JointSpaceInertia>(mb);
   tree.velocity_before = VecX::Zero(6 + ndof);
   tree.unconstrained_velocity = VecX::Zero(6 + ndof);
