@@ -14,6 +14,7 @@
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <LinearMath/btAabbUtil2.h>
 
 #include <algorithm>
 #include <cmath>
@@ -115,8 +116,52 @@ class PairFilter : public btOverlapFilterCallback {
   }
 };
 
-// The world with the step broken into its parts, so that the backend can act between
-// Bullet's unconstrained velocity update and the constraint solve.
+// Runs the narrow phase only for pairs that can touch now. Bullet keeps a broadphase pair while
+// the two objects' tree volumes (padded by 5 cm) overlap and runs its narrow phase whatever the
+// objects' current boxes; on the G1 most such pairs are neighbouring limbs, whose compound
+// algorithm then tests every child's box and finds nothing. Skipped here, with the same outcome:
+//   - pairs whose current boxes are apart: every moving collider is a compound, and a compound's
+//     algorithm only runs children whose boxes, which lie inside the compound's, overlap the
+//     other object's box;
+//   - pairs of a static plane and an object whose box lies farther above it than the
+//     speculative distance: no point of it could become a solver row.
+// Every object's box is Bullet's: the shape's, padded by the contact-breaking threshold.
+class PairDispatcher : public btCollisionDispatcher {
+ public:
+  PairDispatcher(btCollisionConfiguration* config, double speculative_distance)
+      : btCollisionDispatcher(config), speculative_distance_(speculative_distance) {
+    setNearCallback(&NearCallback);
+  }
+
+ private:
+  static void NearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher, const btDispatcherInfo& info) {
+    const btBroadphaseProxy* a = pair.m_pProxy0;
+    const btBroadphaseProxy* b = pair.m_pProxy1;
+    if (!TestAabbAgainstAabb2(a->m_aabbMin, a->m_aabbMax, b->m_aabbMin, b->m_aabbMax)) return;
+    const double reach = static_cast<PairDispatcher&>(dispatcher).speculative_distance_;
+    if (AboveStaticPlane(a, b, reach) || AboveStaticPlane(b, a, reach)) return;
+    defaultNearCallback(pair, dispatcher, info);
+  }
+
+  // Whether `plane` is a static plane and the box of `other` lies more than `reach` above it.
+  static bool AboveStaticPlane(const btBroadphaseProxy* plane, const btBroadphaseProxy* other, double reach) {
+    const auto* object = static_cast<const btCollisionObject*>(plane->m_clientObject);
+    if (object->getCollisionShape()->getShapeType() != STATIC_PLANE_PROXYTYPE) return false;
+    const auto* shape = static_cast<const btStaticPlaneShape*>(object->getCollisionShape());
+    const btTransform& pose = object->getWorldTransform();
+    const btVector3 normal = pose.getBasis() * shape->getPlaneNormal();
+    const double offset = normal.dot(pose * (shape->getPlaneNormal() * shape->getPlaneConstant()));
+    const btVector3 center = 0.5 * (other->m_aabbMin + other->m_aabbMax);
+    const btVector3 half = 0.5 * (other->m_aabbMax - other->m_aabbMin);
+    const double lowest = normal.dot(center) - half.dot(normal.absolute()) - offset;
+    return lowest > reach;
+  }
+
+  double speculative_distance_;  // m
+};
+
+// The world with the step broken into its parts: Bullet's collision detection and position
+// integration, around the backend's own unconstrained velocity and constraint solve.
 class StepWorld : public btMultiBodyDynamicsWorld {
  public:
   using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
@@ -124,15 +169,6 @@ class StepWorld : public btMultiBodyDynamicsWorld {
     getDispatchInfo().m_timeStep = dt;
     getDispatchInfo().m_stepCount = 0;
     performDiscreteCollisionDetection();
-  }
-  // Gravity and joint torques through Featherstone's algorithm: v* = v + h M^-1 (tau - c).
-  // Bullet adds gravity inside solveExternalForces, or in applyGravity when it was built with
-  // BT_USE_VIRTUAL_CLEARFORCES_AND_GRAVITY; calling both is right either way (each adds it only
-  // in its own configuration).
-  void UnconstrainedVelocities(double dt) {
-    getSolverInfo().m_timeStep = dt;
-    applyGravity();
-    solveExternalForces(getSolverInfo());
   }
   void IntegratePositions(double dt) { integrateMultiBodyTransforms(dt); }
 };
@@ -159,6 +195,18 @@ struct LinkState {
   Vec3 velocity = Vec3::Zero();   // of the COM, world
 };
 
+// A link's spatial Jacobian (6 x n: its angular velocity, then its COM's linear velocity, in
+// world axes) and K^-1 times its transpose (n x 6). A contact row at point p of the link with
+// directions (angular a, linear b) has J = jacobian^T w and K^-1 J^T = response w, with
+// w = (a + (p - com) x b, b): 6 tree solves per link that touches something, once per step,
+// instead of one per row.
+struct LinkResponse {
+  int epoch = -1;  // BulletSimulator::row_epoch_ these were built for
+  btVector3 com;   // world
+  Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> response;
+};
+
 struct Tree {
   const TreePlan* plan = nullptr;
   std::unique_ptr<btMultiBody> mb;
@@ -168,9 +216,10 @@ struct Tree {
   std::vector<JointMap> joints;
   VecX armature, damping, frictionloss;  // per Bullet joint dof
   VecX extra_inertia;                     // armature + h * damping
-  bool has_extra_inertia = false;
-  VecX velocity_before;                   // Bullet velocity vector at the start of the step
+  VecX velocity_before;                   // Bullet velocity vector at the start of an RK4 step's solve
+  VecX unconstrained_velocity;            // v_u of the Euler step (UnconstrainedVelocities' buffer)
   std::vector<LinkState> links;           // cache for queries (plan link order)
+  std::vector<LinkResponse> link_responses;  // [Bullet link + 1]; [0] the base
 };
 
 class BulletSimulator final : public Simulator {
@@ -205,17 +254,18 @@ class BulletSimulator final : public Simulator {
 
   StepStatus StepOnce();
   StepStatus StepRk4();
-  void ApplyTorques();
   void AddJointForces(Tree& tree);
-  bool PrepareInertia();
+  bool UnconstrainedVelocities();
   VecX SmoothAcceleration(Tree& tree);
   void AddJointRows();
   void AddContactRows();
   void AddContact(btPersistentManifold* manifold, btManifoldPoint& cp);
   bool PointAllowed(const btPersistentManifold* manifold, const btManifoldPoint& cp) const;
   ContactMaterial Combine(int geom_a, int geom_b) const;
-  void FillJacobian(btMultiBody* mb, int link, const btVector3& point, const btVector3& angular,
-                    const btVector3& linear, std::vector<btScalar>* jac);
+  void BeginRows();
+  const LinkResponse& LinkResponseOf(Tree& tree, int link);
+  void ContactRowSide(Tree& tree, int link, const btVector3& point, const btVector3& angular, const btVector3& linear,
+                      VecX* jac, VecX* response);
   int AddContactRow(RowKind kind, btPersistentManifold* manifold, const btManifoldPoint& cp,
                     const btVector3& angular, const btVector3& linear, double* relative_velocity);
   StepStatus CheckState() const;
@@ -242,7 +292,7 @@ class BulletSimulator final : public Simulator {
 
   // Bullet objects, destroyed in reverse order (the world before what it refers to).
   std::unique_ptr<btDefaultCollisionConfiguration> config_;
-  std::unique_ptr<btCollisionDispatcher> dispatcher_;
+  std::unique_ptr<PairDispatcher> dispatcher_;
   std::vector<std::unique_ptr<btCollisionAlgorithmCreateFunc>> plane_funcs_;
   std::unique_ptr<btDbvtBroadphase> broadphase_;
   PairFilter filter_;
@@ -261,7 +311,8 @@ class BulletSimulator final : public Simulator {
   btAlignedObjectArray<btVector3> scratch_v_;
   btAlignedObjectArray<btMatrix3x3> scratch_m_;
   btAlignedObjectArray<btQuaternion> scratch_q_;
-  std::vector<btScalar> jac_a_, jac_b_;
+  int row_epoch_ = 0;  // counts BeginRows: a link response is valid in the epoch it was built
+  VecX jac_a_, jac_b_, response_a_, response_b_;
   mutable std::vector<btVector3> omega_scratch_, vel_scratch_;
 };
 
@@ -282,7 +333,7 @@ BulletSimulator::BulletSimulator(const RobotModel& model, const SimulatorOptions
   // Convex-convex pairs (self-collision between links) get one point per step, as MuJoCo 2.2.2's
   // general convex collider gives (no perturbed extra queries).
   config_->setConvexConvexMultipointIterations(0, 0);
-  dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
+  dispatcher_ = std::make_unique<PairDispatcher>(config_.get(), settings_.speculative_distance);
   plane_funcs_ = bullet::RegisterPlaneContacts(dispatcher_.get(), settings_.speculative_distance);
   broadphase_ = std::make_unique<btDbvtBroadphase>();
   filter_.self_collision = options.self_collision;
@@ -450,10 +501,15 @@ void BulletSimulator::BuildTree(int index) {
     tree.joints.push_back(jm);
   }
   tree.extra_inertia = tree.armature + dt_ * tree.damping;
-  tree.has_extra_inertia = ndof > 0 && tree.extra_inertia.maxCoeff() > 0.0;
   tree.inertia = std::make_unique<JointSpaceInertia>(mb);
   tree.velocity_before = VecX::Zero(6 + ndof);
+  tree.unconstrained_velocity = VecX::Zero(6 + ndof);
   tree.links.resize(tp.links.size());
+  tree.link_responses.resize(tp.links.size());
+  for (LinkResponse& r : tree.link_responses) {
+    r.jacobian.resize(6, 6 + ndof);
+    r.response.resize(6 + ndof, 6);
+  }
 
   // One compound collider per link that carries collision geoms.
   for (int l = 0; l <= nlinks; ++l) {
@@ -491,7 +547,7 @@ void BulletSimulator::BuildTree(int index) {
       mb.getLink(l - 1).m_collider = col.get();
     tree.colliders.push_back(std::move(col));
   }
-  tree.solver_body = solver_.AddBody(tree.mb.get(), &tree.inertia->inverse());
+  tree.solver_body = solver_.AddBody(tree.mb.get(), tree.inertia.get());
   trees_.push_back(std::move(tree));
 }
 
@@ -836,31 +892,32 @@ void BulletSimulator::AddJointForces(Tree& tree) {
   }
 }
 
-void BulletSimulator::ApplyTorques() {
+// The Euler step's unconstrained velocity of every tree, with armature and implicit damping:
+// K (v_u - v) = h Q with K = M + A + h D and Q = tau - C(q, v) (gravity, the command, the
+// passive joint forces: the damping in Q is the explicit -D v, which K makes implicit). Bullet's
+// own explicit step (its articulated-body algorithm, v* = v + h M^-1 Q) is not needed: the
+// factored K gives v_u in one solve and stays for the constraint rows. Leaves the link world
+// frames current for the rows (LinkResponseOf) and no forces on the multibodies.
+bool BulletSimulator::UnconstrainedVelocities() {
   for (Tree& tree : trees_) {
     btMultiBody& mb = *tree.mb;
-    mb.clearForcesAndTorques();  // Bullet clears them after the step only in some builds
-    tree.velocity_before = Eigen::Map<const VecX>(mb.getVelocityVector(), 6 + mb.getNumDofs());
+    mb.clearForcesAndTorques();
+    if (!mb.hasFixedBase()) mb.addBaseForce(Bt(gravity_) * mb.getBaseMass());
+    for (int i = 0; i < mb.getNumLinks(); ++i) mb.addLinkForce(i, Bt(gravity_) * mb.getLinkMass(i));
     AddJointForces(tree);
-  }
-}
-
-bool BulletSimulator::PrepareInertia() {
-  for (Tree& tree : trees_) {
-    btMultiBody& mb = *tree.mb;
     if (!tree.inertia->Compute(mb, tree.extra_inertia)) return false;
-    if (!tree.has_extra_inertia) continue;
-    // v_u = v* - K^-1 (A + h D)(v* - v_old): K (v_u - v_old) = M (v* - v_old) = h (tau - c).
-    const int n = 6 + mb.getNumDofs();
-    Eigen::Map<const VecX> v_star(mb.getVelocityVector(), n);
-    VecX g = VecX::Zero(n);
-    g.tail(n - 6) = tree.extra_inertia.cwiseProduct(v_star.tail(n - 6) - tree.velocity_before.tail(n - 6));
-    const VecX v = v_star - tree.inertia->inverse() * g;
+    VecX& v = tree.unconstrained_velocity;
+    tree.inertia->GeneralizedForce(mb, v.data());
+    v *= dt_;
+    tree.inertia->SolveInPlace(v.data());
+    v += Eigen::Map<const VecX>(mb.getVelocityVector(), v.size());
     if (!mb.hasFixedBase()) {
       mb.setBaseOmega(btVector3(v[0], v[1], v[2]));
       mb.setBaseVel(btVector3(v[3], v[4], v[5]));
     }
     for (int i = 0; i < mb.getNumLinks(); ++i) mb.setJointVelMultiDof(i, v.data() + 6 + mb.getLink(i).m_dofOffset);
+    mb.clearForcesAndTorques();
+    mb.forwardKinematics(scratch_q_, scratch_v_);
   }
   return true;
 }
@@ -871,10 +928,8 @@ StepStatus BulletSimulator::StepOnce() {
   if (model_.options.integrator == Integrator::kRK4) return StepRk4();
   ClearContacts();  // contacts are regenerated from the current state: no history
   world_->Collide(dt_);
-  ApplyTorques();
-  world_->UnconstrainedVelocities(dt_);
-  if (!PrepareInertia()) return failed_ = StepStatus::kDiverged;
-  solver_.BeginRows();
+  if (!UnconstrainedVelocities()) return failed_ = StepStatus::kDiverged;
+  BeginRows();
   AddJointRows();
   AddContactRows();
   solver_.Solve(settings_.solver_iterations, settings_.solver_residual);
@@ -945,7 +1000,8 @@ VecX BulletSimulator::SmoothAcceleration(Tree& tree) {
     if (!tree.inertia->Compute(mb, tree.armature)) return VecX::Constant(n, std::numeric_limits<double>::quiet_NaN());
     VecX g = VecX::Zero(n);
     g.tail(n - 6) = tree.armature.cwiseProduct(a.tail(n - 6));
-    a -= tree.inertia->inverse() * g;
+    tree.inertia->SolveInPlace(g.data());
+    a -= g;
   }
   return a;
 }
@@ -982,10 +1038,12 @@ StepStatus BulletSimulator::StepRk4() {
     SetVelocities(mb, v0 + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
     average_velocity.push_back((v0 + 2.0 * v2 + 2.0 * v3 + v4) / 6.0);
     start_positions.push_back(q0);
-    // Constraint responses at the start configuration: K = M + A (damping was explicit).
+    // Constraint responses at the start configuration: K = M + A (damping was explicit); the
+    // link world frames the contact rows use follow it too.
     if (!tree.inertia->Compute(mb, tree.armature)) return failed_ = StepStatus::kDiverged;
+    mb.forwardKinematics(scratch_q_, scratch_v_);
   }
-  solver_.BeginRows();
+  BeginRows();
   AddJointRows();
   AddContactRows();
   for (size_t t = 0; t < trees_.size(); ++t)
@@ -1012,12 +1070,12 @@ void BulletSimulator::AddJointRows() {
   for (Tree& tree : trees_) {
     btMultiBody& mb = *tree.mb;
     const int n = 6 + mb.getNumDofs();
-    jac_a_.assign(n, 0.0);
+    jac_a_.setZero(n);
     const btScalar* v = mb.getVelocityVector();
     // A row on dof `k` with Jacobian sign `s`.
     auto unit_row = [&](int k, double s, double* rel) {
       jac_a_[k] = s;
-      const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), -1, nullptr, rel);
+      const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), nullptr, -1, nullptr, nullptr, rel);
       jac_a_[k] = 0.0;
       return row;
     };
@@ -1062,7 +1120,7 @@ void BulletSimulator::AddJointRows() {
         if (gap > kLimitMargin + h * std::max(0.0, rate)) continue;
         for (int k = 0; k < 3; ++k) jac_a_[jm.dof + k] = -axis[k];
         double rel = 0;
-        const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), -1, nullptr, &rel);
+        const int row = solver_.AddRow(RowKind::kJoint, tree.solver_body, jac_a_.data(), nullptr, -1, nullptr, nullptr, &rel);
         for (int k = 0; k < 3; ++k) jac_a_[jm.dof + k] = 0.0;
         if (row >= 0) set_limit(row, gap, rel);
         continue;
@@ -1122,10 +1180,56 @@ ContactMaterial BulletSimulator::Combine(int geom_a, int geom_b) const {
   return m;
 }
 
-void BulletSimulator::FillJacobian(btMultiBody* mb, int link, const btVector3& point, const btVector3& angular,
-                                   const btVector3& linear, std::vector<btScalar>* jac) {
-  jac->assign(6 + mb->getNumDofs(), 0.0);
-  mb->fillConstraintJacobianMultiDof(link, point, angular, linear, jac->data(), scratch_r_, scratch_v_, scratch_m_);
+void BulletSimulator::BeginRows() {
+  solver_.BeginRows();
+  ++row_epoch_;
+}
+
+// Built from the link world frames of the multibody's last forward kinematics (run by
+// UnconstrainedVelocities, and by StepRk4 at the start configuration).
+const LinkResponse& BulletSimulator::LinkResponseOf(Tree& tree, int link) {
+  LinkResponse& r = tree.link_responses[link + 1];
+  if (r.epoch == row_epoch_) return r;
+  r.epoch = row_epoch_;
+  const btMultiBody& mb = *tree.mb;
+  r.com = link < 0 ? mb.getBasePos() : mb.getLink(link).m_cachedWorldTransform.getOrigin();
+  r.jacobian.setZero();
+  auto set_column = [&](int column, const btVector3& angular, const btVector3& linear) {
+    r.jacobian.col(column) << angular.x(), angular.y(), angular.z(), linear.x(), linear.y(), linear.z();
+  };
+  if (!mb.hasFixedBase()) {  // base angular velocity, then base COM velocity (world)
+    const btVector3 arm = r.com - mb.getBasePos();
+    for (int i = 0; i < 3; ++i) {
+      btVector3 axis(0, 0, 0);
+      axis[i] = 1.0;
+      set_column(i, axis, axis.cross(arm));
+      set_column(3 + i, btVector3(0, 0, 0), axis);
+    }
+  }
+  for (int j = link; j >= 0; j = mb.getParent(j)) {
+    const btMultibodyLink& l = mb.getLink(j);
+    const btMatrix3x3& rotation = l.m_cachedWorldTransform.getBasis();
+    const btVector3 arm = r.com - l.m_cachedWorldTransform.getOrigin();
+    for (int d = 0; d < l.m_dofCount; ++d) {
+      const btVector3 angular = rotation * l.getAxisTop(d);
+      set_column(6 + l.m_dofOffset + d, angular, rotation * l.getAxisBottom(d) + angular.cross(arm));
+    }
+  }
+  r.response = r.jacobian.transpose();
+  for (int c = 0; c < 6; ++c) tree.inertia->SolveInPlace(r.response.col(c).data());
+  return r;
+}
+
+// One side of a contact row: the Jacobian of the velocity of `point` (on `link`) along
+// (angular, linear), and its response.
+void BulletSimulator::ContactRowSide(Tree& tree, int link, const btVector3& point, const btVector3& angular,
+                                     const btVector3& linear, VecX* jac, VecX* response) {
+  const LinkResponse& r = LinkResponseOf(tree, link);
+  const btVector3 moment = angular + (point - r.com).cross(linear);
+  Eigen::Matrix<double, 6, 1> w;
+  w << moment.x(), moment.y(), moment.z(), linear.x(), linear.y(), linear.z();
+  jac->noalias() = r.jacobian.transpose() * w;
+  response->noalias() = r.response * w;
 }
 
 // One row for a contact direction: the velocity of A relative to B along (angular, linear),
@@ -1134,20 +1238,24 @@ int BulletSimulator::AddContactRow(RowKind kind, btPersistentManifold* m, const 
                                    const btVector3& angular, const btVector3& linear, double* rel) {
   const ColliderInfo& ia = InfoOf(m->getBody0());
   const ColliderInfo& ib = InfoOf(m->getBody1());
-  btMultiBody* mba = ia.tree >= 0 ? trees_[ia.tree].mb.get() : nullptr;
-  btMultiBody* mbb = ib.tree >= 0 ? trees_[ib.tree].mb.get() : nullptr;
-  const int la = mba ? static_cast<const btMultiBodyLinkCollider*>(m->getBody0())->m_link : -1;
-  const int lb = mbb ? static_cast<const btMultiBodyLinkCollider*>(m->getBody1())->m_link : -1;
-  if (mba) FillJacobian(mba, la, cp.getPositionWorldOnA(), angular, linear, &jac_a_);
-  if (mbb) FillJacobian(mbb, lb, cp.getPositionWorldOnB(), -angular, -linear, &jac_b_);
-  if (mba && mbb && mba == mbb) {  // self-contact: one Jacobian on one multibody
-    for (size_t k = 0; k < jac_a_.size(); ++k) jac_a_[k] += jac_b_[k];
-    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), -1, nullptr, rel);
+  const bool has_a = ia.tree >= 0, has_b = ib.tree >= 0;
+  if (has_a)
+    ContactRowSide(trees_[ia.tree], static_cast<const btMultiBodyLinkCollider*>(m->getBody0())->m_link,
+                   cp.getPositionWorldOnA(), angular, linear, &jac_a_, &response_a_);
+  if (has_b)
+    ContactRowSide(trees_[ib.tree], static_cast<const btMultiBodyLinkCollider*>(m->getBody1())->m_link,
+                   cp.getPositionWorldOnB(), -angular, -linear, &jac_b_, &response_b_);
+  if (has_a && has_b && ia.tree == ib.tree) {  // self-contact: one Jacobian on one multibody
+    jac_a_ += jac_b_;
+    response_a_ += response_b_;
+    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), response_a_.data(), -1, nullptr, nullptr, rel);
   }
-  if (mba)
-    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), mbb ? trees_[ib.tree].solver_body : -1,
-                          mbb ? jac_b_.data() : nullptr, rel);
-  if (mbb) return solver_.AddRow(kind, trees_[ib.tree].solver_body, jac_b_.data(), -1, nullptr, rel);
+  if (has_a)
+    return solver_.AddRow(kind, trees_[ia.tree].solver_body, jac_a_.data(), response_a_.data(),
+                          has_b ? trees_[ib.tree].solver_body : -1, has_b ? jac_b_.data() : nullptr,
+                          has_b ? response_b_.data() : nullptr, rel);
+  if (has_b)
+    return solver_.AddRow(kind, trees_[ib.tree].solver_body, jac_b_.data(), response_b_.data(), -1, nullptr, nullptr, rel);
   return -1;
 }
 

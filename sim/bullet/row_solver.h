@@ -27,6 +27,8 @@ class btManifoldPoint;
 
 namespace rfb::sim::bullet {
 
+class JointSpaceInertia;
+
 enum class RowKind { kJoint, kNormal, kFriction, kSpinning, kRolling };
 
 struct SolverRow {
@@ -48,17 +50,20 @@ struct SolverRow {
 
 class RowSolver {
  public:
-  // Registers a multibody and its inverse joint-space inertia (kept by pointer); returns its id.
-  int AddBody(btMultiBody* mb, const Eigen::MatrixXd* inverse);
+  // Registers a multibody and its joint-space inertia (kept by pointer; factored before rows
+  // are added); returns its id.
+  int AddBody(btMultiBody* mb, const JointSpaceInertia* inertia);
   int BodyId(const btMultiBody* mb) const;
 
   void BeginRows();
 
   // Appends a row with dense Jacobian rows jac_a (6 + dofs entries of body a) and optionally
-  // jac_b (another body; -1 for a static partner). Computes the response and the diagonal;
-  // returns the row's index in its list, or -1 when the row has no effective mass (nothing is
-  // appended). *relative_velocity gets J v.
-  int AddRow(RowKind kind, int body_a, const double* jac_a, int body_b, const double* jac_b, double* relative_velocity);
+  // jac_b (another body; -1 for a static partner), with their responses K^-1 J^T when the
+  // caller has them (response_a/b; nullptr: solved here). Computes the diagonal; returns the
+  // row's index in its list, or -1 when the row has no effective mass (nothing is appended).
+  // *relative_velocity gets J v.
+  int AddRow(RowKind kind, int body_a, const double* jac_a, const double* response_a, int body_b, const double* jac_b,
+             const double* response_b, double* relative_velocity);
   // A row that touches nothing (keeps friction rows paired with normal rows).
   int AddEmptyRow(RowKind kind);
 
@@ -73,12 +78,12 @@ class RowSolver {
  private:
   struct Body {
     btMultiBody* mb = nullptr;
-    const Eigen::MatrixXd* inverse = nullptr;
+    const JointSpaceInertia* inertia = nullptr;
     int size = 0;            // 6 + dofs
     Eigen::VectorXd delta;   // velocity change accumulated by the solve
   };
   std::vector<SolverRow>& List(RowKind kind);
-  void Append(int body, const double* jac, int* sparse, int* count, int* response);
+  void Append(int body, const double* jac, const double* given_response, int* sparse, int* count, int* response);
   double Dot(const SolverRow& row) const;  // J * delta v
   void Apply(const SolverRow& row, double impulse);
   double SolveRow(SolverRow& row);
