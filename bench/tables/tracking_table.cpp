@@ -80,12 +80,7 @@ MeanInterval StudentInterval(const std::vector<double>& values) {
 }
 
 TrackingTable LoadTrackingTableSpec(const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
-  }
+  const toml::table root = sim::ParseTomlFile(path);
   TrackingTable table;
   sim::TomlTableReader top(root, path, "");
   top.String("title", &table.title);

@@ -9,15 +9,6 @@
 namespace rfb::retarget {
 namespace {
 
-// A 1-d '<U' array, as numpy stores a list of str.
-motion::NpyArray NamesArray(const std::vector<std::string>& names) {
-  motion::NpyArray array;
-  array.dtype = motion::NpyDType::kUnicode;
-  array.shape = {static_cast<std::int64_t>(names.size())};
-  array.strings = names;
-  return array;
-}
-
 motion::NpyArray Bools(const RowMatrix& values, std::vector<std::int64_t> shape) {
   motion::NpyArray array;
   array.dtype = motion::NpyDType::kBool;
@@ -28,6 +19,14 @@ motion::NpyArray Bools(const RowMatrix& values, std::vector<std::int64_t> shape)
 }
 
 }  // namespace
+
+motion::NpyArray NamesArray(const std::vector<std::string>& names) {
+  motion::NpyArray array;
+  array.dtype = motion::NpyDType::kUnicode;
+  array.shape = {static_cast<std::int64_t>(names.size())};
+  array.strings = names;
+  return array;
+}
 
 std::vector<std::string> NamesFromBytes(const std::vector<long long>& bytes) {
   std::vector<std::string> names(1);

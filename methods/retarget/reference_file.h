@@ -31,6 +31,9 @@ void WriteReferenceNpz(const std::string& path, const ReferenceMotion& reference
 // (e.g. "file.npz:joint_names").
 std::vector<std::string> NamesFromNpy(const motion::NpyArray& array, const std::string& where);
 
+// A 1-d '<U' array of the names, as numpy stores a list of str.
+motion::NpyArray NamesArray(const std::vector<std::string>& names);
+
 // The older form's uint8 text split at newlines ("" gives no names).
 std::vector<std::string> NamesFromBytes(const std::vector<long long>& bytes);
 

@@ -28,14 +28,6 @@ sim::RowMatrix Matrix(const std::map<std::string, motion::NpyArray>& arrays, con
   return motion::MatrixFromNpy(Field(arrays, name, path), path + ":" + name);
 }
 
-motion::NpyArray Names(const std::vector<std::string>& names) {
-  motion::NpyArray a;
-  a.dtype = motion::NpyDType::kUnicode;
-  a.shape = {static_cast<std::int64_t>(names.size())};
-  a.strings = names;
-  return a;
-}
-
 }  // namespace
 
 sim::ReferenceClip LoadReferenceNpz(const std::string& path, const sim::RobotModel& model) {
@@ -115,12 +107,7 @@ std::vector<sim::ReferenceClip> LoadReferenceLibrary(const std::string& dir, con
 }
 
 std::vector<sim::ReferenceClip> LoadReferencesFromConfig(const std::string& config_path, const sim::RobotModel& model) {
-  toml::table root;
-  try {
-    root = toml::parse_file(config_path);
-  } catch (const toml::parse_error& e) {
-    ThrowInputError(config_path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
-  }
+  const toml::table root = sim::ParseTomlFile(config_path);
   sim::TomlTableReader top(root, config_path, "");
   const toml::table* table = top.Table("references");
   if (!table) throw InputError(config_path + ": table [references]: expected (motions = \"folder of .npz reference clips\")");
@@ -216,8 +203,8 @@ void WriteReferenceClipNpz(const std::string& path, const sim::ReferenceClip& cl
   arrays["body_quat_w"] = motion::NpyFromMatrix(clip.body_quat_w, NpyDType::kFloat32, {T, B, 4});
   arrays["body_lin_vel_w"] = motion::NpyFromMatrix(clip.body_lin_vel_w, NpyDType::kFloat32, {T, B, 3});
   arrays["body_ang_vel_w"] = motion::NpyFromMatrix(clip.body_ang_vel_w, NpyDType::kFloat32, {T, B, 3});
-  arrays["joint_names"] = Names(clip.joint_names);
-  arrays["body_names"] = Names(clip.body_names);
+  arrays["joint_names"] = NamesArray(clip.joint_names);
+  arrays["body_names"] = NamesArray(clip.body_names);
   const std::string tmp = path + ".tmp" + std::to_string(::getpid());
   try {
     motion::WriteNpz(tmp, arrays);

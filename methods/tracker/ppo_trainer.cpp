@@ -174,12 +174,7 @@ void WriteLog(const std::string& dir, const std::vector<PpoIteration>& log, cons
 }  // namespace
 
 PpoConfig LoadPpoConfig(const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
-  }
+  const toml::table root = sim::ParseTomlFile(path);
   PpoConfig c;
   sim::TomlTableReader top(root, path, "");
   const toml::table* ppo = top.Table("ppo");

@@ -35,12 +35,7 @@ std::string DeployConfig::Where(const std::string& key) const {
 }
 
 DeployConfig ParseDeployConfig(const std::string& text, const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
-  }
+  const toml::table root = ParseTomlText(text, path);
   DeployConfig c;
   c.file = path;
   TomlTableReader top(root, path, "", &c.where);

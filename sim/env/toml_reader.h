@@ -17,6 +17,22 @@
 
 namespace rfb::sim {
 
+// Parses TOML text (or a file); a syntax error is an InputError "path:line: not valid TOML: ...".
+inline toml::table ParseTomlText(const std::string& text, const std::string& path) {
+  try {
+    return toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
+  }
+}
+inline toml::table ParseTomlFile(const std::string& path) {
+  try {
+    return toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
+  }
+}
+
 // `where`, when given, receives "file:line" of every key read (for errors found later).
 class TomlTableReader {
  public:

@@ -82,12 +82,7 @@ void ReadObservationGroup(TomlTableReader& group_reader, const std::string& file
 }  // namespace
 
 TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path, const std::vector<std::string>& other_tables) {
-  toml::table root;
-  try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
-  }
+  const toml::table root = ParseTomlText(text, path);
   TrackingEnvConfig c;
   c.file = path;
   TomlTableReader top(root, path, "", &c.where);
@@ -229,12 +224,7 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
   std::stringstream text;
   text << in.rdbuf();
   // A training config may name its environment file instead of holding its tables.
-  toml::table root;
-  try {
-    root = toml::parse(text.str(), path);
-  } catch (const toml::parse_error& e) {
-    ThrowInputError(path, static_cast<int>(e.source().begin.line), std::string("not valid TOML: ") + std::string(e.description()));
-  }
+  const toml::table root = ParseTomlText(text.str(), path);
   if (root.get("environment")) {
     TomlTableReader top(root, path, "");
     std::string environment;

@@ -156,6 +156,17 @@ struct TrackingEnv::Impl {
   void UpdateFrame(World& w);
   void StepWorld(World& w, const Eigen::Ref<const VecX>& action, TrackingStep* out, int row);
   void Observe(World& w, TrackingStep* out, int row, bool critic_into_final = false);
+  // A reset or interval event on a state (qpos, qvel).
+  void ApplyStateEvent(const ResolvedEvent& e, EventMode mode, VecX* qpos, VecX* qvel, SplitMix64Stream& rng) const {
+    EventContext context;
+    context.mode = mode;
+    context.qpos = qpos;
+    context.qvel = qvel;
+    context.root_qpos = root_qpos;
+    context.root_dof = root_dof;
+    context.joint_qpos = &joint_qpos;
+    e.definition->apply(context, e.parameters, rng);
+  }
 };
 
 void TrackingEnv::Impl::Build() {
@@ -436,16 +447,7 @@ void TrackingEnv::Impl::StartWorld(World& w, int clip, double time, bool with_ev
     qvel[joint_dof[i]] = w.sample.joint_vel[binding.joints[i]];
   }
   if (with_events)
-    for (const ResolvedEvent& e : reset_events) {
-      EventContext context;
-      context.mode = EventMode::kReset;
-      context.qpos = &qpos;
-      context.qvel = &qvel;
-      context.root_qpos = root_qpos;
-      context.root_dof = root_dof;
-      context.joint_qpos = &joint_qpos;
-      e.definition->apply(context, e.parameters, w.rng);
-    }
+    for (const ResolvedEvent& e : reset_events) ApplyStateEvent(e, EventMode::kReset, &qpos, &qvel, w.rng);
   for (size_t i = 0; i < policy_joints.size(); ++i) qpos[joint_qpos[i]] = std::clamp(qpos[joint_qpos[i]], soft_lower[i], soft_upper[i]);
   w.sim->Reset(qpos, qvel);
 
@@ -513,14 +515,7 @@ void TrackingEnv::Impl::StepWorld(World& w, const Eigen::Ref<const VecX>& policy
     for (size_t e = 0; e < interval_events.size(); ++e) {
       if (w.episode_time + kTimeEpsilon < w.next_interval[e]) continue;
       VecX qpos = w.sim->qpos(), qvel = w.sim->qvel();
-      EventContext context;
-      context.mode = EventMode::kInterval;
-      context.qpos = &qpos;
-      context.qvel = &qvel;
-      context.root_qpos = root_qpos;
-      context.root_dof = root_dof;
-      context.joint_qpos = &joint_qpos;
-      interval_events[e].definition->apply(context, interval_events[e].parameters, w.rng);
+      ApplyStateEvent(interval_events[e], EventMode::kInterval, &qpos, &qvel, w.rng);
       w.sim->Reset(qpos, qvel);
       w.next_interval[e] = w.episode_time + w.rng.Uniform(interval_events[e].config.interval_min_s, interval_events[e].config.interval_max_s);
     }
