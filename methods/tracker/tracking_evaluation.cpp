@@ -12,10 +12,6 @@
 namespace rfb::tracker {
 namespace {
 
-double Yaw(const sim::Quat& q) {
-  return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()), 1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
-}
-
 // Appends one frame of the world's tracking frame to the episode and its feet.
 void Record(const sim::TrackingFrame& f, metrics::TrackedEpisode* e, metrics::PointTrajectories* feet) {
   const Eigen::Index row = feet->rows(), nf = static_cast<Eigen::Index>(f.foot_pos.size());
@@ -39,14 +35,8 @@ void Record(const sim::TrackingFrame& f, metrics::TrackedEpisode* e, metrics::Po
   }
   e->sim_anchor.row(k) = f.robot_pos[f.anchor].transpose();
   e->ref_anchor.row(k) = f.ref_pos[f.anchor].transpose();
-  e->sim_anchor_yaw[k] = Yaw(f.robot_quat[f.anchor]);
-  e->ref_anchor_yaw[k] = Yaw(f.ref_quat[f.anchor]);
-}
-
-double MeanBodyError(const sim::TrackingFrame& f) {
-  double sum = 0.0;
-  for (size_t b = 0; b < f.robot_pos.size(); ++b) sum += (f.robot_pos[b] - f.ref_pos[b]).norm();
-  return sum / static_cast<double>(f.robot_pos.size());
+  e->sim_anchor_yaw[k] = sim::Yaw(f.robot_quat[f.anchor]);
+  e->ref_anchor_yaw[k] = sim::Yaw(f.ref_quat[f.anchor]);
 }
 
 nlohmann::json MetricsJson(const metrics::TrackingMetrics& m) {
@@ -96,6 +86,9 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
   }
   sim::TrackingEnv env(config, model, std::move(clips), env_options);
   const int N = env.num_envs();
+  // PHC's failure rule is the environment's body_position_error term at 0.5 m.
+  const sim::TerminationTermDefinition* phc_rule = sim::FindTerminationTerm("body_position_error");
+  const sim::TermParameters phc_threshold = {{"threshold", metrics::kPhcFailureDistanceM}};
   std::vector<std::unique_ptr<sim::Policy>> policies;
   for (int i = 0; i < N; ++i) policies.push_back(make_policy());
   result.episodes.resize(total);
@@ -143,7 +136,7 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
           if (end.env == i) reason = end.reason, e.terminated = end.failed;
       }
       if (reason != "non_finite" && reason != "diverged") Record(env.frame(i), &e, &result.feet[c]);
-      const bool phc_failed = e.sim_joints.rows() > metrics::kPhcGraceFrames && MeanBodyError(env.frame(i)) > metrics::kPhcFailureDistanceM;
+      const bool phc_failed = e.sim_joints.rows() > metrics::kPhcGraceFrames && phc_rule->compute(env.frame(i), phc_threshold);
       if (finished || phc_failed) {
         result.end_reasons[c] = finished ? reason : "phc_error";
         ++done;

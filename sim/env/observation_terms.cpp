@@ -106,6 +106,10 @@ Quat RootOrientation(const ObservationContext& c) {
   return Quat(c.qpos[a], c.qpos[a + 1], c.qpos[a + 2], c.qpos[a + 3]).normalized();
 }
 
+double Yaw(const Quat& q) {
+  return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()), 1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
+}
+
 void RegisterObservationTerm(ObservationTermDefinition definition) {
   Registry& r = TheRegistry();
   std::lock_guard<std::mutex> lock(r.mutex);

@@ -58,6 +58,9 @@ struct ObservationContext {
 // The root body's orientation (identity for a fixed base).
 Quat RootOrientation(const ObservationContext& context);
 
+// The heading of an orientation: its rotation about the world z axis, rad, in (-pi, pi].
+double Yaw(const Quat& q);
+
 using TermParameters = std::map<std::string, double>;
 
 // One entry of the term registry.

@@ -36,10 +36,6 @@ class Registry {
   std::map<std::string, Definition> terms_;
 };
 
-double Yaw(const Quat& q) {
-  return std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()), 1.0 - 2.0 * (q.y() * q.y() + q.z() * q.z()));
-}
-
 double Squared(double x) { return x * x; }
 
 // exp(-error / sigma^2) with error a squared quantity.
