@@ -1,6 +1,7 @@
 #include "methods/tracker/tracking_evaluation.h"
 
 #include <chrono>
+#include <map>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -214,6 +215,12 @@ std::string TrackingEvalMarkdown(const TrackingEvalResult& r, const std::string&
                 "Skate %.2f mm per 20 ms step. Penetrate of a resting sole is the contact solver's slack.\n",
                 r.pooled_artifacts.penetrate_mm, r.pooled_artifacts.float_mm, r.pooled_artifacts.skate_mm);
   md += line;
+  std::map<std::string, int> ends;
+  for (const std::string& reason : r.end_reasons) ++ends[reason];
+  md += "\nEpisodes ended by:";
+  for (const auto& [reason, count] : ends) md += " " + reason + " " + std::to_string(count) + ",";
+  md.back() = '.';
+  md += "\n";
   if (r.summary.successful) {
     std::snprintf(line, sizeof(line), "\nOver the %d successful clips: E_mpjpe %.4f rad, E_mpkpe %.4f m.\n", r.summary.successes,
                   r.summary.successful->e_mpjpe_rad, r.summary.successful->e_mpkpe_m);

@@ -83,6 +83,19 @@ void RunTrain(const TrainArgs& args) {
               last ? last->success : 0.0, out.c_str());
 }
 
+// Zero actions: with the config's `offset = "reference"` the PD controller plays the reference
+// open loop, the baseline a trained residual has to beat.
+class ZeroPolicy : public sim::Policy {
+ public:
+  explicit ZeroPolicy(int actions) : actions_(actions) {}
+  void Reset() override {}
+  void Act(const sim::VecX&, sim::VecX* action) override { *action = sim::VecX::Zero(actions_); }
+  std::string Describe() const override { return "zero actions"; }
+
+ private:
+  int actions_;
+};
+
 struct EvalArgs {
   std::string policy, config, refs, ids, categories, engine = "bullet", out;
   double sim_dt = 0.0;
@@ -108,8 +121,15 @@ void RunEval(const EvalArgs& args) {
   options.progress = [](int done, int total) {
     if (done == total || done % std::max(1, total / 10) == 0) std::fprintf(stderr, "track eval: %d/%d clips\n", done, total);
   };
-  const tracker::TrackingEvalResult result = tracker::EvaluateTracker(
-      env, model, std::move(clips), [&] { return std::make_unique<tracker::TorchScriptPolicy>(args.policy); }, options);
+  std::function<std::unique_ptr<sim::Policy>()> make_policy;
+  if (args.policy == "zero") {
+    const int actions = model.nu();
+    make_policy = [actions] { return std::make_unique<ZeroPolicy>(actions); };
+  } else {
+    if (!fs::is_regular_file(args.policy)) throw InputError("--policy: no such file '" + args.policy + "' (a policy.pt, or zero)");
+    make_policy = [&] { return std::make_unique<tracker::TorchScriptPolicy>(args.policy); };
+  }
+  const tracker::TrackingEvalResult result = tracker::EvaluateTracker(env, model, std::move(clips), make_policy, options);
   const std::string md = tracker::TrackingEvalMarkdown(result, args.policy);
   std::printf("%s", md.c_str());
   if (!args.out.empty()) {
@@ -137,7 +157,8 @@ void AddTrackCommands(CLI::App& app) {
 
   static EvalArgs eval;
   CLI::App* e = track->add_subcommand("eval", "play every reference clip once with a policy and score the tracking");
-  e->add_option("--policy", eval.policy, "TorchScript policy (a run folder's policy.pt)")->required()->check(CLI::ExistingFile);
+  e->add_option("--policy", eval.policy, "TorchScript policy (a run folder's policy.pt), or zero (the reference played open loop by the PD)")
+      ->required();
   e->add_option("--config", eval.config, "the tracking environment (the training config)")->required()->check(CLI::ExistingFile);
   e->add_option("--refs", eval.refs, "folder of reference .npz clips (default: the config's [references])");
   e->add_option("--ids", eval.ids, "comma-separated clip ids of --refs");
