@@ -6,7 +6,7 @@
 //   1 problems found, 2 DIR is not a readable dataset directory
 // rfb corpus make [--clips N] [--seed S] [--realism R] [--threads T] --out DIR [--overwrite]
 //   the embedded default synthetic text-motion corpus (methods/motion/corpus.h)
-// rfb motion policy-split DATASET --out DIR [--seed S] [--test-fraction F]
+// rfb motion policy-split DATASET --out DIR [--seed S] [--test-fraction F] [--every-take]
 //   the tracker's clip split (methods/motion/dataset.h MakePolicySplit: index-0 clips, no mirrors,
 //   flat ground, no object captions, 8:2 per category) -> DIR/policy_train.txt, policy_test.txt
 //   (one id per line) and policy_excluded.txt ("<id> <reason>")
@@ -489,6 +489,7 @@ struct PolicySplitArgs {
   std::string dataset, output;
   std::uint64_t seed = 0;
   double test_fraction = 0.2;
+  bool every_take = false;
 };
 
 void RunPolicySplit(const PolicySplitArgs& args) {
@@ -499,6 +500,7 @@ void RunPolicySplit(const PolicySplitArgs& args) {
   motion::PolicySplitOptions options;
   options.seed = args.seed;
   options.test_fraction = args.test_fraction;
+  options.index_zero_only = !args.every_take;
   const motion::PolicySplit split = motion::MakePolicySplit(dataset, options);
   std::filesystem::create_directories(args.output);
   auto lines = [](const std::vector<std::string>& ids) {
@@ -587,6 +589,8 @@ void AddMotionCommands(CLI::App& app) {
   policy_split->add_option("--out", split_args->output, "folder for policy_train.txt, policy_test.txt, policy_excluded.txt")->required();
   policy_split->add_option("--seed", split_args->seed, "seed of the per-category draw")->capture_default_str();
   policy_split->add_option("--test-fraction", split_args->test_fraction, "share of each category held out")->capture_default_str();
+  policy_split->add_flag("--every-take", split_args->every_take,
+                         "keep every numbered clip of a motion (the suffix counts takes, as in Bandai-2), not only index 0");
   policy_split->callback([split_args] { RunPolicySplit(*split_args); });
 
   auto csv_args = std::make_shared<ImportCsvArgs>();

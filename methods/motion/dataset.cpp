@@ -557,7 +557,7 @@ PolicySplit MakePolicySplit(const Dataset& dataset, const PolicySplitOptions& op
   std::map<std::string, std::vector<std::string>> strata;  // category -> ids
   for (const MotionClip& clip : dataset.clips) {
     const auto [name, index] = MotionNameAndIndex(clip.id);
-    if (index != 0) {
+    if (index != 0 && options.index_zero_only) {
       split.excluded.emplace_back(clip.id, "not the index-0 clip of motion " + name);
       continue;
     }

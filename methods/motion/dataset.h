@@ -140,7 +140,8 @@ std::pair<Eigen::VectorXd, Eigen::VectorXd> FeatureMeanStd(const std::vector<con
 
 // Which clips the tracking policy trains and tests on (paper, "Experiments"): the index-0 clip of
 // each motion name ("00000_0" -> name "00000", index 0; an id without a "_<digits>" suffix is
-// index 0 of itself), no mirrored clips ("M" + the id of another clip, or "M" + a digit as in
+// index 0 of itself; `index_zero_only = false` keeps every index, for datasets whose numbered
+// suffix counts distinct takes, e.g. Bandai-2's "..._wave-left-hand_normal_003"), no mirrored clips ("M" + the id of another clip, or "M" + a digit as in
 // HumanML3D's M000021), no clips outside the flat-ground, feet-only-contact setting, then 8:2
 // train/test within each category (an empty category is its own stratum), seeded.
 //
@@ -159,6 +160,7 @@ std::pair<Eigen::VectorXd, Eigen::VectorXd> FeatureMeanStd(const std::vector<con
 struct PolicySplitOptions {
   std::uint64_t seed = 0;
   double test_fraction = 0.2;       // per category: round(test_fraction * n) clips go to test
+  bool index_zero_only = true;
   std::vector<std::string> excluded_caption_words = {
       "violin", "guitar", "piano", "drum", "drums", "cello", "flute", "swim", "swims", "swimming", "swimmer",
       "ladder", "climb", "climbs", "climbing", "stairs", "staircase", "upstairs", "downstairs", "box", "boxes",

@@ -72,6 +72,9 @@ TEST(PolicySplit, FiltersAndStratifies) {
   const Dataset dataset = MakeDataset();
   const PolicySplit split = MakePolicySplit(dataset);
   EXPECT_NE(ReasonFor(split, "w0_1").find("not the index-0 clip"), std::string::npos);
+  PolicySplitOptions every_take;  // a suffix that counts takes (Bandai-2): each take is a motion of its own
+  every_take.index_zero_only = false;
+  EXPECT_EQ(ReasonFor(MakePolicySplit(dataset, every_take), "w0_1"), "");
   EXPECT_EQ(ReasonFor(split, "Mw1_0"), "mirrored clip");
   EXPECT_EQ(ReasonFor(split, "M012345"), "mirrored clip");
   EXPECT_NE(ReasonFor(split, "violin").find("'violin'"), std::string::npos);
