@@ -40,6 +40,11 @@ void Record(const sim::TrackingFrame& f, metrics::TrackedEpisode* e, metrics::Po
   e->ref_anchor_yaw[k] = sim::Yaw(f.ref_quat[f.anchor]);
 }
 
+void AppendRow(const sim::VecX& row, sim::RowMatrix* m) {
+  m->conservativeResize(m->rows() + 1, row.size());
+  m->row(m->rows() - 1) = row.transpose();
+}
+
 nlohmann::json MetricsJson(const metrics::TrackingMetrics& m) {
   return {{"e_mpjpe_rad", m.e_mpjpe_rad}, {"e_mpkpe_m", m.e_mpkpe_m}, {"mpjpe_g_mm", m.mpjpe_g_mm}, {"mpjpe_l_mm", m.mpjpe_l_mm},
           {"vel_error_mm_per_frame", m.vel_error_mm_per_frame}, {"accel_error_mm_per_frame2", m.accel_error_mm_per_frame2}};
@@ -95,6 +100,7 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
   result.episodes.resize(total);
   result.end_reasons.resize(total);
   result.feet.resize(total);
+  if (options.record_qpos) result.qpos.resize(total);
   std::vector<int> clip_of(N, -1);
   int next = 0, done = 0;
   sim::TrackingStep step;
@@ -110,6 +116,7 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
     e.reference_frames = static_cast<int>(std::floor(env.clips()[next].duration() / env.control_dt() + 1e-9)) + 1;
     e.category = categories[next];
     Record(env.frame(world), &e, &result.feet[next]);
+    if (options.record_qpos) AppendRow(env.simulator(world).qpos(), &result.qpos[next]);
     ++next;
   };
   for (int i = 0; i < N; ++i) start_clip(i);
@@ -136,7 +143,10 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
         for (const sim::EpisodeEnd& end : step.episodes)
           if (end.env == i) reason = end.reason, e.terminated = end.failed;
       }
-      if (reason != "non_finite" && reason != "diverged") Record(env.frame(i), &e, &result.feet[c]);
+      if (reason != "non_finite" && reason != "diverged") {
+        Record(env.frame(i), &e, &result.feet[c]);
+        if (options.record_qpos) AppendRow(env.simulator(i).qpos(), &result.qpos[c]);
+      }
       const bool phc_failed = e.sim_joints.rows() > metrics::kPhcGraceFrames && phc_rule->compute(env.frame(i), phc_threshold);
       if (finished || phc_failed) {
         result.end_reasons[c] = finished ? reason : "phc_error";

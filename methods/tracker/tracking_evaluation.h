@@ -24,6 +24,7 @@ struct TrackingEvalOptions {
   double sim_dt = 0.0;                 // > 0 overrides the config's (control dt is kept: decimation adapts)
   int num_envs = 16;                   // clips played at once
   int threads = 2;
+  bool record_qpos = false;            // keep each clip's executed states (TrackingEvalResult::qpos)
   std::function<void(int done, int total)> progress;  // clips finished
 };
 
@@ -32,6 +33,7 @@ struct TrackingEvalResult {
   std::vector<metrics::TrackedEpisode> episodes;
   std::vector<metrics::TrackingMetrics> metrics;
   std::vector<std::string> end_reasons;  // per clip: "clip_end", a termination term, "phc_error"
+  std::vector<sim::RowMatrix> qpos;      // per clip with record_qpos: the executed states (frames x nq, control rate)
   // The executed feet (a point per foot: its sole sites' centre at the lowest site's height, frames x 3 feet) and their Penetrate /
   // Float / Skate (bench/metrics, mm; Skate per 20 ms control step), per clip and pooled.
   std::vector<metrics::PointTrajectories> feet;

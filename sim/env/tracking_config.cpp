@@ -239,4 +239,54 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
   return ParseTrackingEnvConfig(text.str(), path, other_tables);
 }
 
+namespace {
+
+fs::path Resolve(const std::string& deploy_path, const std::string& file) {
+  return (fs::path(file).is_absolute() ? fs::path(file) : fs::path(deploy_path).parent_path() / file).lexically_normal();
+}
+
+}  // namespace
+
+bool IsTrackingDeployFile(const std::string& path) {
+  const toml::table root = ParseTomlFile(path);
+  return root.get("environment") && root.get("policy");
+}
+
+TrackingDeployFile LoadTrackingDeployFile(const std::string& path) {
+  const toml::table root = ParseTomlFile(path);
+  TomlTableReader top(root, path, "");
+  TrackingDeployFile d;
+  d.file = path;
+  std::string environment, policy, reference;
+  if (!top.String("environment", &environment)) ThrowInputError(path, 0, "key 'environment': expected the tracking environment file");
+  if (!top.String("policy", &policy)) ThrowInputError(path, 0, "key 'policy': expected the TorchScript policy file");
+  top.String("reference", &reference);
+  top.RejectUnknown({"environment", "policy", "reference"});
+  auto existing = [&](const std::string& key, const std::string& file) {
+    const fs::path resolved = Resolve(path, file);
+    if (!fs::is_regular_file(resolved))
+      top.Fail(*root.get(key), key, "no such file '" + resolved.string() + "' (paths are relative to the deploy file)");
+    return resolved.string();
+  };
+  d.environment_file = existing("environment", environment);
+  d.policy_file = existing("policy", policy);
+  if (!reference.empty()) d.reference_file = existing("reference", reference);
+  d.environment = LoadTrackingEnvConfig(d.environment_file, {"ppo", "references"});  // a training config serves too
+  return d;
+}
+
+std::string TrackingDeployText(const std::string& deploy_path, const std::string& environment_file, const std::string& policy_file,
+                               const std::string& reference_file) {
+  const fs::path folder = fs::absolute(fs::path(deploy_path)).parent_path();
+  auto relative = [&](const std::string& file) { return fs::absolute(file).lexically_normal().lexically_relative(folder).generic_string(); };
+  std::string text =
+      "# A tracker's deploy file (sim/env/tracking_config.h): the environment it trained in (or its\n"
+      "# training config) and its exported policy.\n"
+      "#   rfb policy run THIS_FILE --reference CLIP.npz --engine bullet|mujoco [--sim-dt 0.002] --out DIR\n";
+  text += "environment = \"" + relative(environment_file) + "\"\n";
+  text += "policy = \"" + relative(policy_file) + "\"\n";
+  if (!reference_file.empty()) text += "reference = \"" + relative(reference_file) + "\"\n";
+  return text;
+}
+
 }  // namespace rfb::sim

@@ -89,4 +89,23 @@ TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::str
                                          const std::vector<std::string>& other_tables = {});
 TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables = {});
 
+// A tracker's deploy file, read by `rfb policy run` (`rfb track train` writes one as deploy.toml
+// in its run folder): the environment the policy trained in, the exported policy and, optionally,
+// the reference clip it follows. The environment may be a training config (its [ppo] and
+// [references] are ignored). Paths are relative to the file:
+//   environment = "../../data/tracker/g1_tracking.toml"
+//   policy = "policy.pt"
+//   reference = "walk.npz"          # optional (`rfb policy run --reference` gives or overrides it)
+struct TrackingDeployFile {
+  std::string file, environment_file, policy_file, reference_file;  // resolved; reference may be empty
+  TrackingEnvConfig environment;
+};
+// True for a file with top-level `environment` and `policy` keys (not a velocity-policy deploy file).
+bool IsTrackingDeployFile(const std::string& path);
+// Throws InputError "file:line: key '...': ..." for a missing or bad key, a missing file.
+TrackingDeployFile LoadTrackingDeployFile(const std::string& path);
+// The text of a deploy file naming these files (written relative to `deploy_path`'s folder).
+std::string TrackingDeployText(const std::string& deploy_path, const std::string& environment_file, const std::string& policy_file,
+                               const std::string& reference_file = "");
+
 }  // namespace rfb::sim

@@ -4,8 +4,11 @@
 // termination (or the PHC rule) fails it; MuJoCo at 2 ms x 10 keeps the 20 ms control step.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 
+#include "methods/retarget/reference_library.h"
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/tracker/tracking_evaluation.h"
 #include "sim/env/tracking_config.h"
@@ -80,6 +83,47 @@ TEST(TrackingEvaluation, MujocoAtTwoMillisecondsKeepsTheControlStep) {
   const TrackingEvalResult r = Evaluate(sim::Engine::kMuJoCo, 0.002);
   EXPECT_EQ(r.decimation, 10);
   ExpectShortSucceedsLongFails(r);
+}
+
+// The deploy path: `rfb policy run` on a tracker's deploy file plays the clip through the same
+// evaluation, writes the executed motion as a reference file and exits 0 only when it tracked.
+TEST(TrackerDeploy, PolicyRunFollowsTheReferenceAndWritesTheExecutedMotion) {
+  const std::string policy = ZeroPolicy();  // in the test's TempDir(), which each call starts afresh
+  const std::string dir = std::filesystem::path(policy).parent_path().string() + "/tracker_deploy";
+  std::filesystem::create_directories(dir);
+  const std::string short_clip = dir + "/short.npz", long_clip = dir + "/long.npz", deploy = dir + "/deploy.toml";
+  retarget::WriteReferenceClipNpz(short_clip, Standing("short", 0.3, "stand"));
+  retarget::WriteReferenceClipNpz(long_clip, Standing("long", 6.0, "stand"));
+  {
+    std::ofstream out(deploy);
+    out << sim::TrackingDeployText(deploy, test::SourcePath("data/tracker/g1_tracking.toml"), policy, short_clip);
+  }
+  const test::CliResult ok = test::RunCli("policy run " + deploy + " --out " + dir + "/short");
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("16 of 16 frames, tracked (clip_end)"), std::string::npos) << ok.output;
+  const sim::ReferenceClip executed = retarget::LoadReferenceNpz(dir + "/short/executed.npz", G1());
+  EXPECT_EQ(executed.frames(), 16);
+  EXPECT_NEAR(executed.fps, 50.0, 1e-9);
+  std::ifstream summary(dir + "/short/summary.json");
+  const std::string json((std::istreambuf_iterator<char>(summary)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"success\": true"), std::string::npos);
+
+  const test::CliResult fell = test::RunCli("policy run " + deploy + " --reference " + long_clip + " --out " + dir + "/long");
+  EXPECT_EQ(fell.exit_code, 1) << fell.output;
+  EXPECT_NE(fell.output.find("failed"), std::string::npos) << fell.output;
+
+  if (sim::EngineAvailable(sim::Engine::kMuJoCo)) {
+    const test::CliResult mj = test::RunCli("policy run " + deploy + " --engine mujoco --sim-dt 0.002 --out " + dir + "/mj");
+    EXPECT_EQ(mj.exit_code, 0) << mj.output;
+    EXPECT_NE(mj.output.find("mujoco at dt 0.002 s x 10"), std::string::npos) << mj.output;
+  }
+
+  const std::string no_policy = dir + "/no_policy.toml";
+  std::ofstream(no_policy) << "environment = \"" << test::SourcePath("data/tracker/g1_tracking.toml") << "\"\npolicy = \"missing.pt\"\n";
+  const test::CliResult bad = test::RunCli("policy run " + no_policy + " --out " + dir + "/bad");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("no_policy.toml:2: key 'policy'"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad"));
 }
 
 }  // namespace

@@ -3,6 +3,12 @@
 //     runs a TorchScript policy as the deploy file says (sim/env/deploy_config.h); writes
 //     DIR/rollout.npz and DIR/summary.json; exit 1 when the episode does not complete (a fall,
 //     a non-finite or diverging state, a non-finite action).
+// rfb policy run TRACKER_DEPLOY.toml --out DIR [--reference CLIP.npz] [--engine E] [--sim-dt DT] [--policy FILE]
+//     a tracker's deploy file (sim/env/tracking_config.h; `rfb track train` writes it): the
+//     policy follows the reference clip once from its first frame in the tracking environment it
+//     trained in (the code path of training and `rfb track eval`); writes DIR/executed.npz (the
+//     executed motion as an mjlab motion file, replayable as a reference) and DIR/summary.json
+//     (the tracking metrics); exit 1 when the clip is not tracked to its end (PHC rule).
 // rfb policy make-example --kind mlp|gru|lstm|gru-explicit --out FILE.pt
 //                         (--deploy DEPLOY.toml | --obs N --act M) [--hidden H] [--seed S] [--output-gain G]
 //     a TorchScript policy built in C++ with no outside weights (methods/tracker/torchscript_policy.h).
@@ -16,11 +22,17 @@
 #include <string>
 
 #include "bench/cli/commands.h"
+#include "methods/ppopt/plausibility_rewards.h"
+#include "methods/retarget/reference_library.h"
 #include "methods/tracker/policy_rollout_io.h"
 #include "methods/tracker/torchscript_policy.h"
+#include "methods/tracker/tracking_evaluation.h"
 #include "sim/env/deploy_config.h"
 #include "sim/env/observation_terms.h"
 #include "sim/env/policy_episode.h"
+#include "sim/env/tracking_config.h"
+#include "sim/mjcf/mjcf_importer.h"
+#include "sim/util/atomic_file.h"
 #include "sim/model/load_model.h"
 #include "sim/util/error.h"
 
@@ -36,8 +48,8 @@ sim::RobotModel LoadDeployModel(const sim::DeployConfig& config) {
 }
 
 struct RunArgs {
-  std::string deploy, out, engine = "bullet", policy, command;
-  double seconds = 0.0;
+  std::string deploy, out, engine = "bullet", policy, command, reference;
+  double seconds = 0.0, sim_dt = 0.0;
   int threads = 1;
 };
 
@@ -58,7 +70,50 @@ Eigen::Vector3d ParseCommand(const std::string& text) {
   return {v[0], v[1], v[2]};
 }
 
+void RunTrackingPolicy(const RunArgs& args) {
+  if (!args.command.empty()) throw InputError("--command: a tracker follows its reference clip; it takes no velocity command");
+  if (args.seconds != 0.0) throw InputError("--seconds: a tracker plays its reference clip to the end; it takes no episode length");
+  ppopt::RegisterPlausibilityRewardTerms();  // the environment may name PP-Opt's reward terms
+  const sim::TrackingDeployFile deploy = sim::LoadTrackingDeployFile(args.deploy);
+  const std::string policy_file = args.policy.empty() ? deploy.policy_file : args.policy;
+  const std::string reference_file = args.reference.empty() ? deploy.reference_file : args.reference;
+  if (reference_file.empty()) throw InputError(args.deploy + ": key 'reference': expected the clip to follow (or pass --reference CLIP.npz)");
+  const sim::RobotModel model = sim::LoadMjcf(deploy.environment.model_file);
+  sim::ReferenceClip clip = retarget::LoadReferenceNpz(reference_file, model);
+  const std::string clip_name = clip.name;
+  tracker::TrackingEvalOptions options;
+  options.engine = sim::ParseEngine(args.engine);
+  options.sim_dt = args.sim_dt;
+  options.num_envs = 1;
+  options.threads = 1;
+  options.record_qpos = true;
+  tracker::TorchPolicyOptions policy_options;
+  policy_options.threads = args.threads;
+  const tracker::TrackingEvalResult result = tracker::EvaluateTracker(
+      deploy.environment, model, {std::move(clip)}, [&] { return std::make_unique<tracker::TorchScriptPolicy>(policy_file, policy_options); },
+      options);
+  const double control_dt = result.sim_dt * result.decimation;
+  sim::ReferenceClip executed = sim::ReferenceClipFromQpos(model, result.qpos[0], 1.0 / control_dt, clip_name);
+  fs::create_directories(args.out);
+  const std::string executed_path = (fs::path(args.out) / "executed.npz").string();
+  const std::string summary_path = (fs::path(args.out) / "summary.json").string();
+  retarget::WriteReferenceClipNpz(executed_path, executed);
+  WriteFileAtomically(summary_path, tracker::TrackingEvalJson(result, policy_file));
+  const metrics::TrackingMetrics& m = result.metrics[0];
+  std::printf("policy run: %s at dt %g s x %d: clip %s, %d of %d frames, %s (%s); E_mpjpe %.4f rad, E_mpkpe %.4f m; "
+              "feet Penetrate %.2f / Float %.2f / Skate %.2f mm\n",
+              sim::ToString(result.engine), result.sim_dt, result.decimation, clip_name.c_str(),
+              static_cast<int>(result.episodes[0].sim_joints.rows()), result.episodes[0].reference_frames,
+              m.success ? "tracked" : "failed", result.end_reasons[0].c_str(), m.e_mpjpe_rad, m.e_mpkpe_m,
+              result.artifacts[0].penetrate_mm, result.artifacts[0].float_mm, result.artifacts[0].skate_mm);
+  std::printf("policy run: wrote %s and %s\n", executed_path.c_str(), summary_path.c_str());
+  if (!m.success) SetExitCode(1);
+}
+
 void RunPolicy(const RunArgs& args) {
+  if (fs::is_regular_file(args.deploy) && sim::IsTrackingDeployFile(args.deploy)) return RunTrackingPolicy(args);
+  if (!args.reference.empty()) throw InputError("--reference: only a tracker's deploy file (environment = ..., policy = ...) follows a clip");
+  if (args.sim_dt != 0.0) throw InputError("--sim-dt: set control.sim_dt and control.decimation in the deploy file");
   const sim::Engine engine = sim::ParseEngine(args.engine);
   sim::DeployConfig config = sim::LoadDeployConfig(args.deploy);
   if (!args.policy.empty()) config.policy_file = args.policy;
@@ -161,6 +216,9 @@ void AddPolicyCommands(CLI::App& app) {
   run->add_option("--seconds", run_args->seconds, "Episode length (overrides episode.seconds)");
   run->add_option("--command", run_args->command, "Velocity command VX,VY,YAW_RATE (overrides command.velocity)");
   run->add_option("--threads", run_args->threads, "Torch intra-op threads")->capture_default_str();
+  run->add_option("--reference", run_args->reference, "a tracker's deploy file: the reference clip (.npz) to follow");
+  run->add_option("--sim-dt", run_args->sim_dt,
+                  "a tracker's deploy file: the simulation step (s); the control step stays the environment's (0.002 -> x 10)");
   run->callback([run_args] { RunPolicy(*run_args); });
 
   auto example_args = std::make_shared<ExampleArgs>();

@@ -53,6 +53,11 @@ void RunTrain(const TrainArgs& args) {
   const std::string out = args.out.empty() ? (fs::path("runs/track") / fs::path(args.config).stem()).string() : args.out;
   std::fprintf(stderr, "track train: %zu reference clips, %d worlds on %d threads, %d x %d steps per iteration, %d iterations -> %s\n",
                clips.size(), ppo.num_envs, ppo.threads, ppo.num_envs, ppo.steps_per_env, ppo.iterations, out.c_str());
+  // The deploy file of the exported policy, for `rfb policy run` (policy.pt appears at the first save).
+  fs::create_directories(out);
+  const std::string deploy = (fs::path(out) / "deploy.toml").string();
+  WriteFileAtomically(deploy, sim::TrackingDeployText(deploy, args.environment.empty() ? args.config : args.environment,
+                                                      (fs::path(out) / "policy.pt").string()));
   StopOnSignal signals;
   tracker::PpoRunOptions options;
   options.run_dir = out;
