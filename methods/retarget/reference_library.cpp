@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <unistd.h>
 
@@ -108,27 +109,42 @@ std::vector<sim::ReferenceClip> LoadReferenceLibrary(const std::string& dir, con
 
 std::vector<sim::ReferenceClip> LoadReferencesFromConfig(const std::string& config_path, const sim::RobotModel& model) {
   const toml::table root = sim::ParseTomlFile(config_path);
-  sim::TomlTableReader top(root, config_path, "");
-  const toml::table* table = top.Table("references");
-  if (!table) throw InputError(config_path + ": table [references]: expected (motions = \"folder of .npz reference clips\")");
-  sim::TomlTableReader r(*table, config_path, "references");
-  std::string motions, categories;
-  std::vector<std::string> ids;
-  if (!r.String("motions", &motions)) throw InputError(r.WhereOf(*table, "motions") + ": expected the folder of reference clips");
-  std::string ids_file;
-  r.Strings("ids", &ids);
-  r.String("ids_file", &ids_file);
-  r.String("categories", &categories);
-  r.RejectUnknown({"motions", "ids", "ids_file", "categories"});
   const fs::path base = fs::path(config_path).parent_path();
   auto resolve = [&](const std::string& p) { return p.empty() || fs::path(p).is_absolute() ? p : (base / p).lexically_normal().string(); };
-  if (!ids_file.empty()) {  // one id per line
-    std::ifstream in(resolve(ids_file));
-    if (!in) throw InputError(r.WhereOf(*table, "ids_file") + ": cannot read " + resolve(ids_file));
-    for (std::string id; std::getline(in, id);)
-      if (id.find_first_not_of(" \t\r") != std::string::npos) ids.push_back(id.substr(0, id.find_last_not_of(" \t\r") + 1));
+  auto load_source = [&](const toml::table& table, const std::string& prefix) {
+    sim::TomlTableReader r(table, config_path, prefix);
+    std::string motions, categories, ids_file;
+    std::vector<std::string> ids;
+    if (!r.String("motions", &motions)) throw InputError(r.WhereOf(table, "motions") + ": expected the folder of reference clips");
+    r.Strings("ids", &ids);
+    r.String("ids_file", &ids_file);
+    r.String("categories", &categories);
+    r.RejectUnknown({"motions", "ids", "ids_file", "categories"});
+    if (!ids_file.empty()) {  // one id per line
+      std::ifstream in(resolve(ids_file));
+      if (!in) throw InputError(r.WhereOf(table, "ids_file") + ": cannot read " + resolve(ids_file));
+      for (std::string id; std::getline(in, id);)
+        if (id.find_first_not_of(" \t\r") != std::string::npos) ids.push_back(id.substr(0, id.find_last_not_of(" \t\r") + 1));
+    }
+    return LoadReferenceLibrary(resolve(motions), model, ids, resolve(categories));
+  };
+  const toml::node* node = root.get("references");
+  if (const toml::table* table = node ? node->as_table() : nullptr) return load_source(*table, "references");
+  const toml::array* sources = node ? node->as_array() : nullptr;
+  if (!sources || sources->empty() || !sources->is_array_of_tables())
+    throw InputError(config_path + ": [references] or [[references]]: expected (motions = \"folder of .npz reference clips\")");
+  // [[references]]: several sources (e.g. a synthetic corpus and real mocap), concatenated in order.
+  std::vector<sim::ReferenceClip> clips;
+  std::set<std::string> names;
+  for (size_t k = 0; k < sources->size(); ++k) {
+    const std::string prefix = "references[" + std::to_string(k) + "]";
+    for (sim::ReferenceClip& clip : load_source(*sources->get(k)->as_table(), prefix)) {
+      if (!names.insert(clip.name).second)
+        throw InputError(config_path + ": " + prefix + ": clip '" + clip.name + "' is also in an earlier source (clip ids must be unique)");
+      clips.push_back(std::move(clip));
+    }
   }
-  return LoadReferenceLibrary(resolve(motions), model, ids, resolve(categories));
+  return clips;
 }
 
 sim::ReferenceClip ImportG1Csv(const std::string& path, double fps, const sim::RobotModel& model, double output_fps) {

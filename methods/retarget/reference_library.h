@@ -34,6 +34,8 @@ std::vector<sim::ReferenceClip> LoadReferenceLibrary(const std::string& dir, con
 //   ids = ["000001", ...]        # optional: these clips only
 //   ids_file = "policy_train.txt"  # optional: these clips only, one id per line
 //   categories = "categories.txt"  # optional
+// or several sources as [[references]] tables (each with these keys), concatenated in order;
+// a clip id in two sources is an error.
 // Throws InputError "file:line: key 'references.x': ..." for a missing table or a bad entry.
 std::vector<sim::ReferenceClip> LoadReferencesFromConfig(const std::string& config_path, const sim::RobotModel& model);
 

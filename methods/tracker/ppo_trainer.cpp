@@ -268,34 +268,44 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
 
   PpoSummary summary;
   training::Position position;
+  // The networks and observation statistics of a state (this run's, or another's for a warm start).
+  auto load_networks = [&](torch::serialize::InputArchive& archive) {
+    torch::serialize::InputArchive actor_archive, critic_archive;
+    archive.read("actor", actor_archive);
+    archive.read("critic", critic_archive);
+    actor->load(actor_archive);
+    critic->load(critic_archive);
+    torch::Tensor t;
+    archive.read("log_std", t);
+    log_std.data().copy_(t);
+    auto read = [&](const char* name) {
+      torch::Tensor v;
+      archive.read(name, v);
+      return v;
+    };
+    policy_norm.mean = ToVec(read("policy_mean"));
+    policy_norm.var = ToVec(read("policy_var"));
+    critic_norm.mean = ToVec(read("critic_mean"));
+    critic_norm.var = ToVec(read("critic_var"));
+    const VecX scalars = ToVec(read("scalars"));
+    policy_norm.count = scalars[0];
+    critic_norm.count = scalars[1];
+    return scalars[2];  // the learning rate
+  };
   if (options.resume)
     if (std::optional<training::SavedState> saved = training::LoadState(state_path, key)) {
       std::istringstream in(saved->payload);
       torch::serialize::InputArchive archive;
       archive.load_from(in);
-      torch::serialize::InputArchive actor_archive, critic_archive, optimizer_archive;
-      archive.read("actor", actor_archive);
-      archive.read("critic", critic_archive);
+      learning_rate = load_networks(archive);
+      torch::serialize::InputArchive optimizer_archive;
       archive.read("optimizer", optimizer_archive);
-      actor->load(actor_archive);
-      critic->load(critic_archive);
       optimizer.load(optimizer_archive);
-      torch::Tensor t;
-      archive.read("log_std", t);
-      log_std.data().copy_(t);
       auto read = [&](const char* name) {
         torch::Tensor v;
         archive.read(name, v);
         return v;
       };
-      policy_norm.mean = ToVec(read("policy_mean"));
-      policy_norm.var = ToVec(read("policy_var"));
-      critic_norm.mean = ToVec(read("critic_mean"));
-      critic_norm.var = ToVec(read("critic_var"));
-      const VecX scalars = ToVec(read("scalars"));
-      policy_norm.count = scalars[0];
-      critic_norm.count = scalars[1];
-      learning_rate = scalars[2];
       env.RestoreState(FromBytes(read("env")));
       step.policy_observation = ToMatrix(read("policy_obs"));
       step.critic_observation = ToMatrix(read("critic_obs"));
@@ -303,6 +313,28 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
       position = saved->position;
       summary.resumed_from = position.epoch;
     }
+  if (summary.resumed_from < 0 && !options.init_from.empty()) {
+    // A warm start: another run's actor, critic and observation statistics; a fresh optimizer,
+    // log and environment. The networks must have this run's sizes.
+    const training::SavedState other = training::LoadStateOfAnyRun(options.init_from);
+    std::istringstream in(other.payload);
+    torch::serialize::InputArchive archive;
+    auto shapes = [&] {
+      std::vector<std::vector<std::int64_t>> s;
+      for (const torch::Tensor& t : parameters) s.emplace_back(t.sizes().begin(), t.sizes().end());
+      return s;
+    };
+    const auto expected = shapes();
+    try {
+      archive.load_from(in);
+      load_networks(archive);
+    } catch (const c10::Error& e) {
+      throw InputError(options.init_from + ": not a tracker state (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+    }
+    if (shapes() != expected || policy_norm.mean.size() != P || critic_norm.mean.size() != C)
+      throw InputError(options.init_from + ": its networks or observations have other sizes than this run's (config and environment)");
+    summary.warm_started_from = options.init_from;
+  }
   if (summary.resumed_from < 0) env.Reset(&step);
 
   auto set_learning_rate = [&](double lr) {

@@ -80,6 +80,7 @@ struct PpoRunOptions {
   std::string run_dir;
   std::uint64_t seed = 0;
   bool resume = true;                  // continue from run_dir/state.bin when present
+  std::string init_from;               // a fresh run starts from this other run's state.bin (weights, observation statistics)
   std::atomic<bool>* stop = nullptr;   // checked before every iteration
   std::function<void(const PpoIteration&, int iterations, double eta_seconds)> progress;
 };
@@ -87,6 +88,7 @@ struct PpoRunOptions {
 struct PpoSummary {
   int iterations_done = 0;
   int resumed_from = -1;               // iterations already done when resumed; -1 fresh
+  std::string warm_started_from;       // init_from, when a fresh run used it
   bool stopped = false;
   double seconds = 0.0;
   std::vector<PpoIteration> log;       // every iteration of the run, resumed ones included

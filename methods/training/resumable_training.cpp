@@ -27,7 +27,10 @@ void SaveState(const std::string& path, const RunKey& key, const Position& posit
   });
 }
 
-std::optional<SavedState> LoadState(const std::string& path, const RunKey& key) {
+namespace {
+
+// `key` null: any run's state.
+std::optional<SavedState> ReadState(const std::string& path, const RunKey* key) {
   if (!std::filesystem::exists(path)) return std::nullopt;
   const std::string bytes = ReadFileToString(path);
   const std::size_t first = bytes.find('\n');
@@ -51,10 +54,20 @@ std::optional<SavedState> LoadState(const std::string& path, const RunKey& key) 
   if (bytes.size() - (second + 1) != payload_bytes)
     ThrowInputError(path, 0, "truncated training state: expected " + std::to_string(payload_bytes) + " payload bytes, found " +
                                  std::to_string(bytes.size() - (second + 1)));
-  if (!(saved == key))
+  if (key && !(saved == *key))
     ThrowInputError(path, 0, "a training state of a different run (other data, sizes or options); delete it to start afresh");
   state.payload = bytes.substr(second + 1);
   return state;
+}
+
+}  // namespace
+
+std::optional<SavedState> LoadState(const std::string& path, const RunKey& key) { return ReadState(path, &key); }
+
+SavedState LoadStateOfAnyRun(const std::string& path) {
+  std::optional<SavedState> state = ReadState(path, nullptr);
+  if (!state) ThrowInputError(path, 0, "no such training state");
+  return *state;
 }
 
 LoopResult RunEpochs(const LoopOptions& options, const Position& start, const std::function<void(int epoch)>& begin_epoch,

@@ -51,6 +51,9 @@ struct SavedState {
 // is not a training state or belongs to another run (its key differs: "delete it to start
 // afresh").
 std::optional<SavedState> LoadState(const std::string& path, const RunKey& key);
+// The state of whatever run wrote `path` (a warm start from another run's weights); InputError
+// when it is missing or not a training state.
+SavedState LoadStateOfAnyRun(const std::string& path);
 
 // --- The loop --------------------------------------------------------------------------------
 

@@ -58,7 +58,7 @@ std::string WriteConfig(const std::string& dir, int iterations) {
 }
 
 PpoSummary Train(const std::string& config, const std::string& run, int iterations, std::atomic<bool>* stop = nullptr,
-                 std::function<void(const PpoIteration&, int, double)> progress = nullptr) {
+                 std::function<void(const PpoIteration&, int, double)> progress = nullptr, const std::string& init_from = "") {
   const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(config, {"ppo", "references"});
   PpoConfig ppo = LoadPpoConfig(config);
   ppo.iterations = iterations;
@@ -67,6 +67,7 @@ PpoSummary Train(const std::string& config, const std::string& run, int iteratio
   options.seed = 5;
   options.stop = stop;
   options.progress = std::move(progress);
+  options.init_from = init_from;
   return TrainTracker(env, G1(), retarget::LoadReferencesFromConfig(config, G1()), ppo, options);
 }
 
@@ -104,6 +105,36 @@ TEST(PpoTrainer, AStoppedAndResumedRunEndsWithTheWeightsOfOneStraightRun) {
   EXPECT_EQ(a, b);
   EXPECT_EQ(straight.log.back().mean_step_reward, second.log.back().mean_step_reward);
   EXPECT_EQ(straight.log.back().value_loss, second.log.back().value_loss);
+}
+
+TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
+  const std::string dir = test::TempDir();
+  const std::string config = WriteConfig(dir, 6);
+  Train(config, dir + "/source", 6);
+  // Another run (other references: another key) for one iteration, fresh and warm-started.
+  fs::remove(dir + "/refs/wave_right.npz");
+  Train(config, dir + "/fresh", 1);
+  const PpoSummary warm = Train(config, dir + "/warm", 1, nullptr, nullptr, dir + "/source/state.bin");
+  EXPECT_EQ(warm.warm_started_from, dir + "/source/state.bin");
+  EXPECT_EQ(warm.resumed_from, -1);
+  ASSERT_EQ(warm.log.size(), 1u);  // a fresh log: the source's iterations are not this run's
+  const sim::VecX source = Act(dir + "/source/policy.pt", 160);
+  EXPECT_LT((Act(dir + "/warm/policy.pt", 160) - source).norm(), 0.5 * (Act(dir + "/fresh/policy.pt", 160) - source).norm());
+
+  // Networks of other sizes are refused, naming the state.
+  std::string text;
+  {
+    std::ifstream in(config);
+    text.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  text.replace(text.find("actor_hidden = [32, 32]"), 23, "actor_hidden = [16, 16]");
+  std::ofstream(dir + "/small.toml") << text;
+  try {
+    Train(dir + "/small.toml", dir + "/small", 1, nullptr, nullptr, dir + "/source/state.bin");
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("other sizes"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PpoTrainer, BadPpoEntriesNameTheLine) {

@@ -78,6 +78,28 @@ TEST(ReferenceLibrary, NpzRoundTripAndFoldersWithIdsAndCategories) {
   EXPECT_EQ(all[1].category, "locomotion");
   EXPECT_EQ(LoadReferenceLibrary(dir + "/refs", G1(), {"walk"}).size(), 1u);
   EXPECT_THROW(LoadReferenceLibrary(dir + "/refs", G1(), {"missing"}), InputError);
+
+  // A training config with two sources ([[references]]), concatenated in order; a shared id is an error.
+  fs::create_directories(dir + "/real");
+  WriteReferenceClipNpz(dir + "/real/take_001.npz", clip);
+  std::ofstream(dir + "/real_categories.txt") << "take_001 wave\n";
+  std::ofstream(dir + "/two.toml") << "[[references]]\nmotions = \"refs\"\nids = [\"walk\"]\ncategories = \"categories.txt\"\n"
+                                      "[[references]]\nmotions = \"real\"\ncategories = \"real_categories.txt\"\n";
+  const auto two = LoadReferencesFromConfig(dir + "/two.toml", G1());
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_EQ(two[0].name, "walk");
+  EXPECT_EQ(two[0].category, "locomotion");
+  EXPECT_EQ(two[1].name, "take_001");
+  EXPECT_EQ(two[1].category, "wave");
+  std::ofstream(dir + "/twice.toml") << "[[references]]\nmotions = \"refs\"\n[[references]]\nmotions = \"refs\"\nids = [\"walk\"]\n";
+  try {
+    LoadReferencesFromConfig(dir + "/twice.toml", G1());
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("references[1]: clip 'walk' is also in an earlier source"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir + "/typo.toml") << "[[references]]\nmotion = \"refs\"\n";
+  EXPECT_THROW(LoadReferencesFromConfig(dir + "/typo.toml", G1()), InputError);
 }
 
 TEST(ReferenceLibrary, BadCsvRowsNameTheFileAndLine) {

@@ -35,7 +35,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct TrainArgs {
-  std::string config, out, refs, categories, environment;
+  std::string config, out, refs, categories, environment, init_from;
   std::uint64_t seed = 0;
   int iterations = 0;
   bool no_resume = false;
@@ -63,6 +63,10 @@ void RunTrain(const TrainArgs& args) {
   options.run_dir = out;
   options.seed = args.seed;
   options.resume = !args.no_resume;
+  if (!args.init_from.empty()) {
+    options.init_from = fs::is_directory(args.init_from) ? (fs::path(args.init_from) / "state.bin").string() : args.init_from;
+    if (!fs::is_regular_file(options.init_from)) throw InputError("--init-from: no training state '" + options.init_from + "'");
+  }
   options.stop = signals.stop();
   options.progress = [](const tracker::PpoIteration& it, int iterations, double eta) {
     std::fprintf(stderr,
@@ -76,6 +80,7 @@ void RunTrain(const TrainArgs& args) {
   };
   const tracker::PpoSummary summary = tracker::TrainTracker(env, model, std::move(clips), ppo, options);
   if (summary.resumed_from >= 0) std::printf("resumed after iteration %d\n", summary.resumed_from);
+  if (!summary.warm_started_from.empty()) std::printf("warm start: the networks of %s\n", summary.warm_started_from.c_str());
   if (summary.stopped) {
     std::printf("interrupted after %d iterations: state saved to %s/state.bin; run the same command to resume\n", summary.iterations_done,
                 out.c_str());
@@ -158,6 +163,8 @@ void AddTrackCommands(CLI::App& app) {
   t->add_option("--categories", train.categories, "\"<id> <category>\" lines for --refs");
   t->add_option("--environment", train.environment, "the environment file, instead of the config's");
   t->add_flag("--no-resume", train.no_resume, "ignore an existing state in the run folder");
+  t->add_option("--init-from", train.init_from,
+                "a fresh run starts from another run's networks and observation statistics (its folder or state.bin)");
   t->callback([] { RunTrain(train); });
 
   static EvalArgs eval;
