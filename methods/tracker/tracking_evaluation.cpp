@@ -1,5 +1,6 @@
 #include "methods/tracker/tracking_evaluation.h"
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <cmath>
@@ -227,7 +228,13 @@ std::string TrackingEvalMarkdown(const TrackingEvalResult& r, const std::string&
   md += line;
   std::map<std::string, int> ends;
   for (const std::string& reason : r.end_reasons) ++ends[reason];
-  md += "\nEpisodes ended by:";
+  double followed = 0.0;
+  for (const metrics::TrackedEpisode& e : r.episodes)
+    followed += static_cast<double>(e.sim_joints.rows()) / std::max(1, e.reference_frames);
+  std::snprintf(line, sizeof(line), "\nA clip's frames played before its episode ended: %.1f%% on average.\n",
+                100.0 * followed / std::max<size_t>(1, r.episodes.size()));
+  md += line;
+  md += "Episodes ended by:";
   for (const auto& [reason, count] : ends) md += " " + reason + " " + std::to_string(count) + ",";
   md.back() = '.';
   md += "\n";
