@@ -79,6 +79,23 @@ void ReadObservationGroup(TomlTableReader& group_reader, const std::string& file
   }
 }
 
+// The [[reward]] tables of `top`.
+std::vector<RewardTermConfig> ReadRewardTerms(TomlTableReader& top, const std::string& path, std::map<std::string, std::string>* where) {
+  std::vector<RewardTermConfig> terms;
+  const std::vector<const toml::table*> rewards = TablesOf(top, "reward");
+  for (size_t i = 0; i < rewards.size(); ++i) {
+    TomlTableReader r(*rewards[i], path, "reward[" + std::to_string(i) + "]", where);
+    RewardTermConfig term;
+    std::string name;
+    r.String("term", &name);
+    const RewardTermDefinition* d = FindRewardTerm(name);
+    term.term = ReadTerm(r, *rewards[i], {"weight"}, d ? &d->parameters : nullptr, RewardTermNames(), d != nullptr, &term.parameters, &term.where);
+    if (!r.Number("weight", &term.weight)) throw InputError(term.where + ": expected weight = <number> for reward '" + term.term + "'");
+    terms.push_back(std::move(term));
+  }
+  return terms;
+}
+
 }  // namespace
 
 TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path, const std::vector<std::string>& other_tables) {
@@ -153,17 +170,7 @@ TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::str
     r.RejectUnknown({"clip"});
   }
 
-  const std::vector<const toml::table*> rewards = TablesOf(top, "reward");
-  for (size_t i = 0; i < rewards.size(); ++i) {
-    TomlTableReader r(*rewards[i], path, "reward[" + std::to_string(i) + "]", &c.where);
-    RewardTermConfig term;
-    std::string name;
-    r.String("term", &name);
-    const RewardTermDefinition* d = FindRewardTerm(name);
-    term.term = ReadTerm(r, *rewards[i], {"weight"}, d ? &d->parameters : nullptr, RewardTermNames(), d != nullptr, &term.parameters, &term.where);
-    if (!r.Number("weight", &term.weight)) throw InputError(term.where + ": expected weight = <number> for reward '" + term.term + "'");
-    c.rewards.push_back(std::move(term));
-  }
+  c.rewards = ReadRewardTerms(top, path, &c.where);
   if (c.rewards.empty()) throw InputError(path + ": key 'reward': expected at least one [[reward]] term");
 
   const std::vector<const toml::table*> terminations = TablesOf(top, "termination");
@@ -218,7 +225,8 @@ TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::str
   return c;
 }
 
-TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables) {
+TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables,
+                                        const std::string& environment_file) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot read the tracking config");
   std::stringstream text;
@@ -230,12 +238,27 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
     std::string environment;
     top.String("environment", &environment);
     for (const std::string& other : other_tables) top.Get(other);
+    std::map<std::string, std::string> where;
+    std::vector<RewardTermConfig> added = ReadRewardTerms(top, path, &where);
     std::vector<std::string> known = other_tables;
     known.push_back("environment");
+    known.push_back("reward");
     top.RejectUnknown(known);
-    const fs::path file = fs::path(environment).is_absolute() ? fs::path(environment) : fs::path(path).parent_path() / environment;
-    return LoadTrackingEnvConfig(file.lexically_normal().string());
+    const fs::path file = !environment_file.empty()           ? fs::path(environment_file)
+                          : fs::path(environment).is_absolute() ? fs::path(environment)
+                                                                : fs::path(path).parent_path() / environment;
+    TrackingEnvConfig c = LoadTrackingEnvConfig(file.lexically_normal().string());
+    // Reward terms the training config adds to its environment's (e.g. PP-Opt's plausibility terms).
+    for (RewardTermConfig& term : added) {
+      for (const RewardTermConfig& existing : c.rewards)
+        if (existing.term == term.term)
+          throw InputError(term.where + ": reward '" + term.term + "' is already a term of the environment " + c.file);
+      c.rewards.push_back(std::move(term));
+    }
+    for (const auto& [key, line] : where) c.where.emplace(key, line);
+    return c;
   }
+  if (!environment_file.empty()) return LoadTrackingEnvConfig(environment_file);
   return ParseTrackingEnvConfig(text.str(), path, other_tables);
 }
 

@@ -21,7 +21,8 @@
 //   [[event]]        term, mode ("startup" | "reset" | "interval"), interval_s = [min, max]
 //                    (interval events), parameters
 // A training config may instead name the environment file: environment = "g1_tracking.toml"
-// (relative to it), beside its own tables. Every error is an InputError "file:LINE: key '...':
+// (relative to it), beside its own tables, and add [[reward]] terms to the environment's (e.g.
+// PP-Opt's plausibility terms; a term the environment already has is an error). Every error is an InputError "file:LINE: key '...':
 // expected ...".
 #pragma once
 
@@ -87,7 +88,10 @@ struct TrackingEnvConfig {
 // `other_tables`: top-level keys that belong to the caller (not read, not rejected).
 TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path,
                                          const std::vector<std::string>& other_tables = {});
-TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables = {});
+// `environment_file`, when given, replaces the environment the file names (or is, for a file
+// holding the environment's tables); a training config's added [[reward]] terms still apply.
+TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables = {},
+                                        const std::string& environment_file = "");
 
 // A tracker's deploy file, read by `rfb policy run` (`rfb track train` writes one as deploy.toml
 // in its run folder): the environment the policy trained in, the exported policy and, optionally,

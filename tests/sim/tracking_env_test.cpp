@@ -3,6 +3,8 @@
 // behaviour (reference-state starts, failures, determinism over seeds and thread counts).
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <cmath>
 #include <numbers>
 
@@ -94,6 +96,26 @@ TEST(TrackingConfig, ATrainingConfigMayNameItsEnvironmentFile) {
   EXPECT_EQ(c.file, test::SourcePath("data/tracker/g1_tracking.toml"));
   EXPECT_EQ(c.rewards.size(), 9u);
   EXPECT_THROW(LoadTrackingEnvConfig(test::SourcePath("data/tracker/full_synthetic.toml")), InputError);  // [ppo] unknown there
+
+  // It may add reward terms to the environment's (kept with --environment's replacement file too),
+  // but not one the environment already has.
+  const std::string dir = test::TempDir();
+  const std::string env = test::SourcePath("data/tracker/g1_tracking.toml");
+  std::ofstream(dir + "/added.toml") << "environment = \"" << env << "\"\n[ppo]\n[[reward]]\nterm = \"alive\"\nweight = 0.5\n";
+  for (const std::string& replacement : {std::string(), env}) {
+    const TrackingEnvConfig added = LoadTrackingEnvConfig(dir + "/added.toml", {"ppo"}, replacement);
+    ASSERT_EQ(added.rewards.size(), 10u);
+    EXPECT_EQ(added.rewards.back().term, "alive");
+    EXPECT_EQ(added.rewards.back().weight, 0.5);
+  }
+  std::ofstream(dir + "/twice.toml") << "environment = \"" << env << "\"\n[[reward]]\nterm = \"body_pos\"\nweight = 2.0\n";
+  try {
+    LoadTrackingEnvConfig(dir + "/twice.toml");
+    ADD_FAILURE() << "accepted a reward term the environment has";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("twice.toml:2: key 'reward[0].term'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("already a term of the environment"), std::string::npos) << e.what();
+  }
 }
 
 void ExpectConfigError(const std::string& extra, const std::string& message) {

@@ -43,8 +43,7 @@ struct TrainArgs {
 
 void RunTrain(const TrainArgs& args) {
   ppopt::RegisterPlausibilityRewardTerms();  // configs may name PP-Opt's foot_* terms
-  const sim::TrackingEnvConfig env = args.environment.empty() ? sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"})
-                                                              : sim::LoadTrackingEnvConfig(args.environment);
+  const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(args.config, {"ppo", "references"}, args.environment);
   tracker::PpoConfig ppo = tracker::LoadPpoConfig(args.config);
   if (args.iterations > 0) ppo.iterations = args.iterations;
   const sim::RobotModel model = sim::LoadMjcf(env.model_file);
@@ -161,7 +160,7 @@ void AddTrackCommands(CLI::App& app) {
   t->add_option("--iterations", train.iterations, "override ppo.iterations");
   t->add_option("--refs", train.refs, "folder of reference .npz clips, instead of the config's [references]");
   t->add_option("--categories", train.categories, "\"<id> <category>\" lines for --refs");
-  t->add_option("--environment", train.environment, "the environment file, instead of the config's");
+  t->add_option("--environment", train.environment, "the environment file, instead of the config's (its added [[reward]] terms still apply)");
   t->add_flag("--no-resume", train.no_resume, "ignore an existing state in the run folder");
   t->add_option("--init-from", train.init_from,
                 "a fresh run starts from another run's networks and observation statistics (its folder or state.bin)");
