@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 
 #include "bench/tables/tracking_table.h"
 #include "sim/util/error.h"
@@ -44,6 +45,18 @@ TEST(TrackingTable, SpecRowsBecomeMeansWithIntervalsPerEngine) {
   std::ofstream(dir + "/bad.json") << R"({"summary": {}})";
   std::ofstream(dir + "/bad.toml") << "[[row]]\nname = \"x\"\nbullet = [\"bad.json\"]\n";
   EXPECT_THROW(LoadTrackingTableSpec(dir + "/bad.toml"), InputError);
+
+  // The same table from the command line, an --eval per row, engine and seed.
+  const test::CliResult cli = test::RunCli("table track --title T2 --eval tracker bullet " + dir + "/a0.json --eval tracker bullet " + dir +
+                                           "/a1.json --eval tracker bullet " + dir + "/a2.json --eval 'tracker + J' bullet " + dir +
+                                           "/b0.json --eval 'tracker + J' mujoco " + dir + "/b0.json --out " + dir + "/cli");
+  ASSERT_EQ(cli.exit_code, 0) << cli.output;
+  std::ifstream in(dir + "/cli/tracking_table.md");
+  const std::string cli_md((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(cli_md, md);
+  const test::CliResult engine = test::RunCli("table track --eval tracker physx " + dir + "/a0.json --out " + dir + "/bad_engine");
+  EXPECT_EQ(engine.exit_code, 2) << engine.output;
+  EXPECT_NE(engine.output.find("expected the engine bullet or mujoco"), std::string::npos) << engine.output;
 }
 
 }  // namespace
