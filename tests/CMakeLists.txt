@@ -36,6 +36,7 @@ if(RFB_BUILD_TESTS)
     rfb_test_binary(test_evaluator evaluator rfb_tables_torch rfb_evaluator rfb_motion rfb_metrics)
     rfb_test_binary(test_policy policy rfb_tracker rfb_ppopt rfb_retarget rfb_engines rfb_sim)
     rfb_test_binary(test_generator generator rfb_generator rfb_motion)
+    rfb_test_binary(test_training_torch training/torch rfb_training_torch)
   endif()
   # The layer rules of DESIGN.md on every include; and the check itself, shown failing on a tree
   # with one broken include per rule (tests/data/layers/bad).

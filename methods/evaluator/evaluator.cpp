@@ -18,6 +18,7 @@
 
 #include "methods/evaluator/training_record.h"
 #include "methods/training/resumable_training.h"
+#include "methods/training/torch/torch_state.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/hash.h"
@@ -250,10 +251,6 @@ Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& pa
   return h;
 }
 
-void SaveAtomically(torch::serialize::OutputArchive& archive, const std::string& path) {
-  WriteFileAtomically(path, [&](std::ostream& stream) { archive.save_to(stream); });
-}
-
 std::string ConfigText(const EvaluatorConfig& c) {
   return "conv " + std::to_string(c.conv_hidden) + ", movement " + std::to_string(c.movement_dim) + ", motion GRU " +
          std::to_string(c.motion_hidden) + ", text GRU " + std::to_string(c.text_hidden);
@@ -481,21 +478,14 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
   const std::string state_path = out + ".state";
   training::Position start;
   if (options.resume) {
-    if (std::optional<training::SavedState> state = training::LoadState(state_path, run_key)) {
-      std::istringstream bytes(state->payload);
-      torch::serialize::InputArchive archive, model, adam;
-      archive.load_from(bytes);
-      archive.read("model", model);
-      archive.read("optimizer", adam);
-      net->load(model);
-      optimizer.load(adam);
+    if (std::optional<training::LoadedModelState> state = training::LoadModelState(state_path, run_key, *net, optimizer, {"lr_history"})) {
       start = state->position;
       // The epochs the state has trained (a partial one included) must keep their rates.
       const int trained = start.epoch + (start.batch > 0 ? 1 : 0);
-      torch::Tensor history;
-      archive.read("lr_history", history);
+      const std::vector<double>& history = state->series["lr_history"];
+      if (static_cast<int>(history.size()) < trained) ThrowInputError(state_path, 0, "lr_history: fewer rates than epochs trained");
       for (int e = 0; e < trained; ++e) {
-        const double before = history[e].item<double>(), now = ScheduledRate(options, e);
+        const double before = history[static_cast<size_t>(e)], now = ScheduledRate(options, e);
         if (std::abs(before - now) > 1e-12 * before) {
           ThrowInputError(state_path, 0, "epoch " + std::to_string(e + 1) + " was trained at learning rate " + std::to_string(before) +
                                              " but this schedule gives it " + std::to_string(now) +
@@ -507,24 +497,12 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
     }
   }
   auto write_checkpoint = [&] {
-    torch::serialize::OutputArchive archive, model;
-    WriteHeader(archive, header);
-    net->save(model);
-    archive.write("model", model);
-    SaveAtomically(archive, out);
+    training::SaveModelCheckpoint(out, *net, [&](torch::serialize::OutputArchive& archive) { WriteHeader(archive, header); });
   };
   auto save = [&](const training::Position& position, bool epoch_finished) {
-    torch::serialize::OutputArchive archive, model, adam;
-    net->save(model);
-    optimizer.save(adam);
-    archive.write("model", model);
-    archive.write("optimizer", adam);
     std::vector<double> history;
     for (int e = 0; e < position.epoch + (position.batch > 0 ? 1 : 0); ++e) history.push_back(ScheduledRate(options, e));
-    archive.write("lr_history", torch::tensor(history, torch::kDouble));
-    std::ostringstream payload;
-    archive.save_to(payload);
-    training::SaveState(state_path, run_key, position, payload.str());
+    training::SaveModelState(state_path, run_key, position, *net, optimizer, {{"lr_history", history}});
     if (epoch_finished) write_checkpoint();  // the latest finished epoch is always usable
   };
 

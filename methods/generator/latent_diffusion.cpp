@@ -20,6 +20,7 @@
 
 #include "methods/evaluator/training_record.h"
 #include "methods/generator/torch_support.h"
+#include "methods/training/torch/torch_state.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/hash.h"
@@ -242,12 +243,6 @@ Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& pa
   return h;
 }
 
-std::string ArchiveBytes(torch::serialize::OutputArchive& archive) {
-  std::ostringstream bytes;
-  archive.save_to(bytes);
-  return bytes.str();
-}
-
 void CheckConfig(const DenoiserConfig& c) {
   if (c.model_dim < 2 || c.model_dim % 2 != 0 || c.heads < 1 || c.model_dim % c.heads != 0) {
     ThrowInputError("--model-dim", 0, "expected an even model dimension divisible by --heads");
@@ -381,33 +376,17 @@ DiffusionTrainSummary RunTraining(const Header& header, GeneratorNet net, const 
   const std::string state_path = out + ".state";
   training::Position start;
   if (options.resume) {
-    if (std::optional<training::SavedState> state = training::LoadState(state_path, run_key)) {
-      std::istringstream bytes(state->payload);
-      torch::serialize::InputArchive archive, model, adam;
-      archive.load_from(bytes);
-      archive.read("model", model);
-      archive.read("optimizer", adam);
-      net->load(model);
-      optimizer.load(adam);
+    if (std::optional<training::LoadedModelState> state = training::LoadModelState(state_path, run_key, *net, optimizer)) {
       start = state->position;
       summary.resumed_epoch = start.epoch;
       summary.resumed_batch = start.batch;
     }
   }
   auto write_checkpoint = [&] {
-    torch::serialize::OutputArchive archive, model;
-    WriteHeader(archive, header);
-    net->save(model);
-    archive.write("model", model);
-    WriteFileAtomically(out, [&](std::ostream& stream) { archive.save_to(stream); });
+    training::SaveModelCheckpoint(out, *net, [&](torch::serialize::OutputArchive& archive) { WriteHeader(archive, header); });
   };
   auto save = [&](const training::Position& position, bool epoch_finished) {
-    torch::serialize::OutputArchive archive, model, adam;
-    net->save(model);
-    optimizer.save(adam);
-    archive.write("model", model);
-    archive.write("optimizer", adam);
-    training::SaveState(state_path, run_key, position, ArchiveBytes(archive));
+    training::SaveModelState(state_path, run_key, position, *net, optimizer);
     if (epoch_finished) write_checkpoint();  // the latest finished epoch is always usable
   };
 

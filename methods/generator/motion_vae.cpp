@@ -18,6 +18,7 @@
 
 #include "methods/generator/torch_support.h"
 #include "methods/training/resumable_training.h"
+#include "methods/training/torch/torch_state.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/hash.h"
@@ -201,16 +202,6 @@ Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& pa
   h.mean = VectorFromTensor(mean);
   h.std = VectorFromTensor(std);
   return h;
-}
-
-void SaveAtomically(torch::serialize::OutputArchive& archive, const std::string& path) {
-  WriteFileAtomically(path, [&](std::ostream& out) { archive.save_to(out); });
-}
-
-std::string ArchiveBytes(torch::serialize::OutputArchive& archive) {
-  std::ostringstream bytes;
-  archive.save_to(bytes);
-  return bytes.str();
 }
 
 // The windows that cover `units` rows with windows of `window` rows (see the header): (start,
@@ -402,33 +393,17 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
   const std::string state_path = out + ".state";
   training::Position start;
   if (options.resume) {
-    if (std::optional<training::SavedState> state = training::LoadState(state_path, run_key)) {
-      std::istringstream bytes(state->payload);
-      torch::serialize::InputArchive archive, model, adam;
-      archive.load_from(bytes);
-      archive.read("model", model);
-      archive.read("optimizer", adam);
-      net->load(model);
-      optimizer.load(adam);
+    if (std::optional<training::LoadedModelState> state = training::LoadModelState(state_path, run_key, *net, optimizer)) {
       start = state->position;
       summary.resumed_epoch = start.epoch;
       summary.resumed_batch = start.batch;
     }
   }
   auto write_checkpoint = [&] {
-    torch::serialize::OutputArchive archive, model;
-    WriteHeader(archive, header);
-    net->save(model);
-    archive.write("model", model);
-    SaveAtomically(archive, out);
+    training::SaveModelCheckpoint(out, *net, [&](torch::serialize::OutputArchive& archive) { WriteHeader(archive, header); });
   };
   auto save = [&](const training::Position& position, bool epoch_finished) {
-    torch::serialize::OutputArchive archive, model, adam;
-    net->save(model);
-    optimizer.save(adam);
-    archive.write("model", model);
-    archive.write("optimizer", adam);
-    training::SaveState(state_path, run_key, position, ArchiveBytes(archive));
+    training::SaveModelState(state_path, run_key, position, *net, optimizer);
     if (epoch_finished) write_checkpoint();  // the latest finished epoch is always usable
   };
 
