@@ -16,11 +16,14 @@
 // lengths), so the same seed writes the same files.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "methods/generator/latent_diffusion.h"
+#include "methods/motion/dataset.h"
 
 namespace rfb::generator {
 
@@ -53,5 +56,59 @@ struct GenerateSummary {
 // duration or an existing `out_dir` without `overwrite`.
 GenerateSummary GenerateMotions(const MotionGenerator& generator, const GenerateOptions& options,
                                 const std::string& out_dir);
+
+// --- Generations for every caption of a split (`rfb generate --dataset DIR --split test`) -----
+//
+// What `rfb eval gen` scores as a method's row, with R draws per clip so that replication r of
+// the table scores draw r mod R (bench/tables/torch/generation_harness.h):
+//
+//   DIR/new_joint_vecs/<id>.npy, new_joints/<id>.npy, latents/<id>.npy, texts/<id>.txt
+//                                  draw 0: one generation per clip of the split, for one of its
+//                                  captions (texts/: that caption's line with the range 0#0)
+//   DIR/draws/<r>/...              draws r = 1..R-1, the same four folders
+//   DIR/multimodal/<id>/<k>.npy    features of mm_samples generations (k = 0..) of draw 0's
+//                                  caption of mm_texts clips (MultiModality)
+//   DIR/manifest.json              settings, checkpoint, and per draw and clip the caption index,
+//                                  length and noise seed
+//
+// Draw r of the split's clip c (split order): a caption drawn uniformly among the clip's captions
+// whose frame range has at least 8 frames (clips without one are left out, as the harness does),
+// from BatchSeed(seed ^ kCaptionStream, r, c); its length the caption's range cut to a multiple of
+// 4 frames, at most 196 (HumanML3D's longest); its noise from BatchSeed(seed, r, c). MultiModality
+// clips: mm_texts of them drawn without replacement from seed; generation k of clip c has the
+// noise BatchSeed(seed ^ kMultimodalStream, k, c) and draw 0's caption and length.
+//
+// Long work resumes: the requests are sampled in a fixed order in chunks of sampling.max_batch
+// within each draw and within the MultiModality generations (so a draw's files do not depend on
+// the number of draws), each chunk's files written to DIR.partial/ (the settings recorded there,
+// all but the number of draws; other settings are refused), so a run stopped by `stop` or killed
+// resumes at the first unfinished chunk with the same files, and a run with more draws reuses a
+// partial one's; DIR.partial is renamed to DIR when every chunk is done.
+struct SplitGenerateOptions {
+  std::string split = "test";
+  int draws = 1;          // R
+  int mm_texts = 100;     // 0 = no multimodal/
+  int mm_samples = 30;
+  std::uint64_t seed = 0;
+  SamplingOptions sampling;
+  std::string checkpoint;  // recorded in the manifest
+  bool overwrite = false;  // replace an existing DIR
+  std::atomic<bool>* stop = nullptr;  // checked before every chunk
+  std::function<void(int done, int total, double seconds)> progress;  // after every chunk (samples)
+};
+
+struct SplitGenerateSummary {
+  int clips = 0;           // clips of the split with generations
+  int samples = 0;         // all generations (draws and MultiModality)
+  int resumed_samples = 0;  // found done in DIR.partial
+  bool stopped = false;    // `stop` was set: DIR.partial holds the chunks done
+  double seconds = 0.0;
+};
+
+// Throws InputError for an unknown split, a split without a clip with captions, draws < 1,
+// mm_samples < 2 or more mm_texts than clips, an existing DIR without overwrite, or a DIR.partial
+// of other settings.
+SplitGenerateSummary GenerateForSplit(const MotionGenerator& generator, const motion::Dataset& dataset,
+                                      const SplitGenerateOptions& options, const std::string& out_dir);
 
 }  // namespace rfb::generator

@@ -29,6 +29,12 @@
 //   samples K motions for TEXT (DDIM with classifier-free guidance) and writes them as
 //   methods/generator/generate_motion.h says (features, joints, latents, texts, SVG filmstrips,
 //   manifest.json); prints the words the word vectors do not know. An empty text exits 2.
+// rfb generate --dataset DIR [--split test] [--mg CKPT] --out OUT [--replications R] [--seed S]
+//     [--mm-texts 100] [--mm-samples 30] [--steps N] [--guidance X] [--overwrite] [--threads T]
+//   generates for every clip of the split (a caption of it per draw, its range's length), R draws
+//   per clip and the MultiModality repeats, as a folder `rfb eval gen` scores (layout in
+//   methods/generator/generate_motion.h); progress on stderr, Ctrl-C (exit 130) or a kill keeps
+//   OUT.partial and the same command resumes.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -246,12 +252,59 @@ void AddDiffusionTrainingOptions(CLI::App* cmd, DiffusionTrainArgs& a) {
 }
 
 struct GenerateArgs {
-  std::string mg, out, word_vectors;
+  std::string mg, out, word_vectors, dataset;
   generator::GenerateOptions options;
+  generator::SplitGenerateOptions split;  // with --dataset
   int threads = 1;
 };
 
+void RunGenerateSplit(GenerateArgs& args) {
+  if (!args.options.text.empty()) ThrowInputError("TEXT", 0, "give either a text or --dataset, not both");
+  if (args.options.seconds != 0.0) ThrowInputError("--seconds", 0, "with --dataset the lengths are the captions' ranges");
+  if (args.options.count != 1) ThrowInputError("--n", 0, "with --dataset use --replications (draws per caption)");
+  generator::MotionGenerator::SetThreads(args.threads);
+  const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
+  if (args.mg.empty()) args.mg = FindProjectFile(generator::kDefaultGenerator);
+  motion::LoadOptions load;
+  load.joints = false;
+  const motion::Dataset dataset = motion::LoadHumanML3D(args.dataset, load);
+  const generator::MotionGenerator mg = generator::MotionGenerator::Load(args.mg, vectors);
+  std::fprintf(stderr, "generate: %s\n", mg.Describe().c_str());
+  args.split.checkpoint = args.mg;
+  args.split.seed = args.options.seed;
+  args.split.sampling = args.options.sampling;
+  args.split.overwrite = args.options.overwrite;
+  StopOnSignal signals;
+  args.split.stop = signals.stop();
+  // The ETA from the rate since the first report (a resumed run's first report includes the
+  // samples found done).
+  double first_seconds = -1.0;
+  int first_done = 0;
+  args.split.progress = [&](int done, int total, double seconds) {
+    if (first_seconds < 0) {
+      first_seconds = seconds, first_done = done;
+      std::fprintf(stderr, "generate: %d/%d samples  %.1f s\n", done, total, seconds);
+      return;
+    }
+    const double rate = seconds > first_seconds ? (done - first_done) / (seconds - first_seconds) : 0.0;
+    std::fprintf(stderr, "generate: %d/%d samples  %.1f s, ETA %.0f s\n", done, total, seconds, rate > 0 ? (total - done) / rate : 0.0);
+  };
+  const generator::SplitGenerateSummary summary = generator::GenerateForSplit(mg, dataset, args.split, args.out);
+  if (summary.stopped) {
+    std::printf("stopped: the samples done are in %s.partial; the same command resumes\n", args.out.c_str());
+    SetExitCode(130);
+    return;
+  }
+  const int made = summary.samples - summary.resumed_samples;
+  std::printf("generated %d motions for the %d clips of the %s split (%d draws each, MultiModality %d x %d; %d found done) in %.1f s "
+              "(%.3f s a sample; DDIM %d, guidance %g) -> %s\n",
+              summary.samples, summary.clips, args.split.split.c_str(), args.split.draws, args.split.mm_texts, args.split.mm_samples,
+              summary.resumed_samples, summary.seconds, made > 0 ? summary.seconds / made : 0.0, args.options.sampling.steps,
+              args.options.sampling.guidance, args.out.c_str());
+}
+
 void RunGenerate(GenerateArgs& args) {
+  if (!args.dataset.empty()) return RunGenerateSplit(args);
   // An empty text is refused before the checkpoint is read.
   if (generator::SplitCaptionWords(args.options.text).empty()) {
     ThrowInputError("TEXT", 0, "expected a text with at least one word, e.g. \"a person walks forward\"");
@@ -280,7 +333,14 @@ void RunGenerate(GenerateArgs& args) {
 void AddGenerateCommand(CLI::App& app) {
   auto args = std::make_shared<GenerateArgs>();
   auto* cmd = app.add_subcommand("generate", LearnedCommandDescription("generate"));
-  cmd->add_option("text", args->options.text, "what the motion shows, e.g. \"a person walks forward\"")->required();
+  cmd->add_option("text", args->options.text, "what the motion shows, e.g. \"a person walks forward\" (or --dataset)");
+  cmd->add_option("--dataset", args->dataset, "instead of a text: generate for every clip of a split of this HumanML3D-layout dataset");
+  cmd->add_option("--split", args->split.split, "with --dataset: the split")->capture_default_str();
+  cmd->add_option("--replications", args->split.draws, "with --dataset: draws per clip (rfb eval gen's replication r scores draw r mod this)")
+      ->capture_default_str();
+  cmd->add_option("--mm-texts", args->split.mm_texts, "with --dataset: clips with repeated generations for MultiModality (0 = none)")
+      ->capture_default_str();
+  cmd->add_option("--mm-samples", args->split.mm_samples, "with --dataset: generations per MultiModality clip")->capture_default_str();
   cmd->add_option("--mg", args->mg, "motion generator checkpoint (rfb generator train-mg; default: the committed data/generator/mg_quick.ckpt)");
   cmd->add_option("--out", args->out, "output directory (must not exist unless --overwrite)")->required();
   cmd->add_option("--n", args->options.count, "motions to sample")->capture_default_str();
