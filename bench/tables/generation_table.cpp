@@ -46,6 +46,10 @@ std::vector<std::string> ProtocolShortfalls(const GenerationProtocol& p) {
   if (p.replications < metrics::kDefaultReplications)
     out.push_back(fmt::format("{} replications (protocol: {})", p.replications, metrics::kDefaultReplications));
   if (p.redrawn.empty()) out.push_back("nothing redrawn between replications (FID has no spread)");
+  if (p.generation_draws > 0 && p.generation_draws < p.replications)
+    out.push_back(fmt::format("{} generation{} per caption for {} replications: replication r scores draw r mod {} (protocol: generated "
+                              "afresh every replication)",
+                              p.generation_draws, p.generation_draws == 1 ? "" : "s", p.replications, p.generation_draws));
   if (p.r_precision_batch != metrics::RPrecisionOptions{}.batch_size)
     out.push_back(fmt::format("R-Precision in batches of {} (protocol: 32)", p.r_precision_batch));
   if (p.diversity_pairs < metrics::DiversityOptions{}.pairs)
@@ -68,6 +72,7 @@ GenerationMetrics EvaluateGeneration(const std::function<GenerationDraw(int repl
   protocol.r_precision_batch = options.r_precision.batch_size;
   protocol.fid_reference_samples = static_cast<int>(fid_reference.rows());
   protocol.diversity_pairs = options.diversity.pairs;
+  protocol.generation_draws = options.generation_draws;
   int replication = 0;
   bool multimodality = false;
   const std::vector<MeanCI> s = metrics::Replicate(options.replications, options.seed, [&](std::mt19937_64& rng) {
@@ -147,6 +152,7 @@ std::string GenerationTableMarkdown(const GenerationTable& table) {
                              "Diversity {} pairs",
                              row.method, p.replications, p.redrawn.empty() ? "nothing" : p.redrawn, p.r_precision_pairs, p.samples,
                              p.r_precision_batch, p.samples, p.fid_reference_samples, p.diversity_pairs);
+    if (p.generation_draws > 0) protocols += fmt::format("; {} generation{} per caption", p.generation_draws, p.generation_draws == 1 ? "" : "s");
     if (p.multimodality_texts > 0)
       protocols += fmt::format("; MultiModality {} texts x {} generations, {} pairs", p.multimodality_texts, p.multimodality_samples,
                                p.multimodality_pairs);
@@ -209,6 +215,7 @@ nlohmann::json GenerationTableJson(const GenerationTable& table) {
                 {"multimodality_texts", p.multimodality_texts},
                 {"multimodality_samples", p.multimodality_samples},
                 {"multimodality_pairs", p.multimodality_pairs},
+                {"generation_draws", p.generation_draws},
                 {"shortfalls", ProtocolShortfalls(p)}}},
               {"r_precision", {{"top1", ToJson(m.top1)}, {"top2", ToJson(m.top2)}, {"top3", ToJson(m.top3)}}},
               {"fid", ToJson(m.fid)},
@@ -265,6 +272,7 @@ GenerationTable GenerationTableFromJson(const nlohmann::json& j) {
     p.multimodality_texts = static_cast<int>(Number(protocol, "multimodality_texts", in_protocol));
     p.multimodality_samples = static_cast<int>(Number(protocol, "multimodality_samples", in_protocol));
     p.multimodality_pairs = static_cast<int>(Number(protocol, "multimodality_pairs", in_protocol));
+    if (protocol.contains("generation_draws")) p.generation_draws = static_cast<int>(Number(protocol, "generation_draws", in_protocol));
     const json& rp = Field(r, "r_precision", where);
     m.top1 = MeanCIFrom(rp, "top1", where + ".r_precision");
     m.top2 = MeanCIFrom(rp, "top2", where + ".r_precision");

@@ -65,6 +65,9 @@ struct GenerationMetricOptions {
   // draws (e.g. "captions, crops"; "" = nothing: the same embeddings every replication, so FID
   // has no spread). Recorded in the protocol.
   std::string redrawn;
+  // A method's row: how many generations of each caption there are to draw from (replication r
+  // scores draw r mod this); 0 for a row of real motions. Recorded in the protocol.
+  int generation_draws = 0;
 };
 
 // The protocol that actually ran, recorded beside the numbers.
@@ -79,10 +82,11 @@ struct GenerationProtocol {
   int multimodality_texts = 0;     // 0 = MultiModality not measured
   int multimodality_samples = 0;   // generations per text
   int multimodality_pairs = 0;     // pairs per text
+  int generation_draws = 0;        // as GenerationMetricOptions::generation_draws
 };
 // Where `protocol` falls short of the reference protocol (20 replications that redraw something,
-// batches of 32, 300 Diversity pairs, MultiModality, when measured, over 100 texts x 30
-// generations with 10 pairs), one phrase each, e.g. "Diversity over 150 pairs (protocol: 300)";
+// a method's generations drawn afresh for every replication, batches of 32, 300 Diversity pairs,
+// MultiModality, when measured, over 100 texts x 30 generations with 10 pairs), one phrase each, e.g. "Diversity over 150 pairs (protocol: 300)";
 // empty = none.
 std::vector<std::string> ProtocolShortfalls(const GenerationProtocol& protocol);
 
@@ -126,7 +130,7 @@ std::string GenerationTableMarkdown(const GenerationTable& table);
 // "protocol": {"replications": 20, "redrawn": ..., "samples": N, "r_precision_batch": 32,
 // "r_precision_pairs": ..., "fid_reference_samples": M, "diversity_pairs": 300,
 // "multimodality_texts": 100, "multimodality_samples": 30, "multimodality_pairs": 10,
-// "shortfalls": [...]}, "r_precision": {"top1": {"mean": m, "ci95": c}, "top2": ...,
+// "generation_draws": 20 (0 for real motions; read as 0 when absent), "shortfalls": [...]}, "r_precision": {"top1": {"mean": m, "ci95": c}, "top2": ...,
 // "top3": ...}, "fid": {...}, "mm_dist": {...}, "diversity": {...}, "multimodality": {...} | null,
 // "physics": {"penetrate_mm": ..., "float_mm": ..., "skate_mm_per_frame": ...} | null}]}.
 // Doubles are written so that they read back exactly.

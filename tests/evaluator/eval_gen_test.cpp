@@ -1,5 +1,6 @@
 // rfb eval gen on the test split of a small corpus, with the committed evaluator: its protocol
-// (FID against the split's own motions for every row, redrawn crops, ties at chance), and
+// (FID against the split's own motions for every row, redrawn crops, ties at chance, draw r mod
+// R of --motions/draws/ in replication r, several --motions rows in one table), and
 // MultiModality from repeated generations in --motions/multimodal/<id>/<k>.npy.
 // For MultiModality The "generated" motions are the test split's real ones,
 // their repeats noisy copies (feature noise in units of the feature std, a seed per copy):
@@ -99,9 +100,9 @@ TEST_F(EvalGenMultiModality, ZeroForIdenticalRepeatsAndGrowsWithNoise) {
     WriteMotions(motions, dataset_, sigmas[i], kTexts, kSamples);
     const tables::GenerationTableRow row = EvalGen(motions);
     ASSERT_TRUE(row.metrics.multimodality.has_value());
-    // The method's motion per caption is redrawn from its generations: the motion alone, or it
-    // and its 20 repeats.
-    EXPECT_EQ(row.metrics.protocol.redrawn, "generations (pools of 1-21 per caption), crops");
+    // One draw of the generations (the repeats are MultiModality's only): crops are redrawn.
+    EXPECT_EQ(row.metrics.protocol.redrawn, "crops of the generated motions");
+    EXPECT_EQ(row.metrics.protocol.generation_draws, 1);
     scores.push_back(row.metrics.multimodality->mean);
     ASSERT_TRUE(std::isfinite(scores.back()));
     std::printf("noise %.2f std: MultiModality %.4f ± %.4f\n", sigmas[i], scores.back(),
@@ -143,6 +144,46 @@ TEST_F(EvalGenMultiModality, OneMotionForEveryCaptionScoresChanceAndBothFidsHave
   EXPECT_NE(markdown.find("one_motion †"), std::string::npos) << markdown;
   EXPECT_NE(markdown.find("Diversity over 44 pairs (protocol: 300)"), std::string::npos) << markdown;
   EXPECT_NE(markdown.find("5 replications (protocol: 20)"), std::string::npos) << markdown;
+}
+
+TEST_F(EvalGenMultiModality, ReplicationRScoresDrawRModRAndRowsShareOneTable) {
+  // "two draws": draw 0 the real motions, draws/1 the first test clip for every caption, so its
+  // second replication is at chance; "real": draw 0 alone. Both rows in one table.
+  const std::vector<std::string>& ids = dataset_.splits.at("test");
+  const std::string two = dir_ + "/two_draws", real = dir_ + "/real";
+  WriteMotions(two, dataset_, 0.0, 0, 0);
+  WriteMotions(real, dataset_, 0.0, 0, 0);
+  fs::create_directories(two + "/draws/1/new_joint_vecs");
+  for (const std::string& id : ids) WriteFeatures(two + "/draws/1/new_joint_vecs/" + id + ".npy", dataset_.Find(ids.front())->features);
+  const std::string base = "eval gen --dataset " + dir_ + "/corpus --out " + dir_ + "/table --replications 2 --motions " + two +
+                           " --name \"two draws\" --motions " + real + " --name real";
+  const test::CliResult result = test::RunCli(base);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const tables::GenerationTable table = tables::GenerationTableFromJsonText(ReadText(dir_ + "/table/table1.json"));
+  ASSERT_EQ(table.rows.size(), 3u);
+  EXPECT_EQ(table.rows[0].method, "Ground-Truth");
+  EXPECT_EQ(table.rows[1].method, "two draws");
+  EXPECT_EQ(table.rows[2].method, "real");
+  const tables::GenerationMetrics& drawn = table.rows[1].metrics;
+  const tables::GenerationMetrics& one = table.rows[2].metrics;
+  std::printf("top1: two draws %.3f, real %.3f\n", drawn.top1.mean, one.top1.mean);
+  EXPECT_EQ(drawn.protocol.generation_draws, 2);
+  EXPECT_EQ(drawn.protocol.redrawn, "generations (draw r mod 2), crops");
+  EXPECT_EQ(one.protocol.generation_draws, 1);
+  EXPECT_EQ(table.rows[0].metrics.protocol.generation_draws, 0);  // real motions
+  // Replication 1 of "two draws" scores the one motion at chance: its mean falls by about half.
+  EXPECT_LT(drawn.top1.mean, one.top1.mean - 0.2);
+  EXPECT_GT(drawn.fid.mean, 5.0 * one.fid.mean);
+  EXPECT_NE(ReadText(dir_ + "/table/table1.md").find("2 generations per caption for 2 replications"), std::string::npos);
+
+  // A draw without every id of draw 0 is an input error naming it; a --name too many as well.
+  fs::remove(two + "/draws/1/new_joint_vecs/" + ids.back() + ".npy");
+  test::CliResult bad = test::RunCli(base);
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("draws/1"), std::string::npos) << bad.output;
+  bad = test::RunCli("eval gen --dataset " + dir_ + "/corpus --out " + dir_ + "/t2 --motions " + real + " --name a --name b");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--name"), std::string::npos) << bad.output;
 }
 
 TEST_F(EvalGenMultiModality, NoMultimodalDirectoryLeavesTheColumnOut) {

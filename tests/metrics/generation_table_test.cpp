@@ -187,7 +187,7 @@ GenerationTable ExampleTable() {
   mld.metrics.top1 = {0.531, 0.0029};
   mld.metrics.fid = {0.4624999, 0.012};
   mld.metrics.multimodality = MeanCI{2.413, 0.079};
-  mld.metrics.protocol = {20, "crops of the generated motions", 4384, 32, 4384, 4384, 150, 100, 30, 10};
+  mld.metrics.protocol = {20, "generations (draw r mod 5), crops", 4384, 32, 4384, 4384, 150, 100, 30, 10, 5};
   table.notes = {"Scored with --allow-overlap: 12 of the 4384 test clips are training clips of the evaluator."};
   mld.physics = metrics::PhysicsArtifacts{0.0, 0.713, 0.0614};
   table.rows = {gt, mld};
@@ -226,8 +226,9 @@ TEST(GenerationTableMarkdown, LayoutFollowsTheTable1Columns) {
                       "FID 4384 vs 4384 reference motions; Diversity 300 pairs.\n"),
             std::string::npos)
       << text;
-  EXPECT_NE(text.find("Diversity 150 pairs; MultiModality 100 texts x 30 generations, 10 pairs. † Below the reference protocol: "
-                      "Diversity over 150 pairs (protocol: 300)."),
+  EXPECT_NE(text.find("Diversity 150 pairs; 5 generations per caption; MultiModality 100 texts x 30 generations, 10 pairs. † Below "
+                      "the reference protocol: 5 generations per caption for 20 replications: replication r scores draw r mod 5 "
+                      "(protocol: generated afresh every replication); Diversity over 150 pairs (protocol: 300)."),
             std::string::npos)
       << text;
   EXPECT_NE(text.find("\nNote: Scored with --allow-overlap: 12 of the 4384"), std::string::npos) << text;
@@ -258,6 +259,7 @@ TEST(GenerationTableJson, RoundTripKeepsEveryNumberExactly) {
     EXPECT_EQ(a.metrics.protocol.r_precision_pairs, b.metrics.protocol.r_precision_pairs);
     EXPECT_EQ(a.metrics.protocol.diversity_pairs, b.metrics.protocol.diversity_pairs);
     EXPECT_EQ(a.metrics.protocol.multimodality_samples, b.metrics.protocol.multimodality_samples);
+    EXPECT_EQ(a.metrics.protocol.generation_draws, b.metrics.protocol.generation_draws);
     EXPECT_EQ(a.metrics.top1.mean, b.metrics.top1.mean);
     EXPECT_EQ(a.metrics.top1.ci95, b.metrics.top1.ci95);
     EXPECT_EQ(a.metrics.top2.mean, b.metrics.top2.mean);
@@ -290,7 +292,12 @@ TEST(GenerationTableJson, LayoutAndErrors) {
   EXPECT_EQ(j["rows"][1]["physics"]["float_mm"], 0.713);
   EXPECT_EQ(j["rows"][1]["r_precision"]["top1"]["mean"], 0.531);
   EXPECT_EQ(j["rows"][1]["protocol"]["diversity_pairs"], 150);
-  EXPECT_EQ(j["rows"][1]["protocol"]["shortfalls"][0], "Diversity over 150 pairs (protocol: 300)");
+  EXPECT_EQ(j["rows"][1]["protocol"]["generation_draws"], 5);
+  EXPECT_EQ(j["rows"][1]["protocol"]["shortfalls"][1], "Diversity over 150 pairs (protocol: 300)");
+  // A table written before the draws were recorded reads as a row of real motions (0 draws).
+  nlohmann::json older = j;
+  older["rows"][1]["protocol"].erase("generation_draws");
+  EXPECT_EQ(GenerationTableFromJson(older).rows[1].metrics.protocol.generation_draws, 0);
 
   nlohmann::json broken = j;
   broken["rows"][1]["r_precision"].erase("top2");

@@ -1,15 +1,19 @@
-// rfb eval gen --dataset DIR --motions DIR [--evaluator CKPT|FILE.pt] [--name NAME] --out DIR
-//     [--replications 20] [--seed S] [--word-vectors FILE] [--split test]
-//     [--mm-texts 100] [--mm-samples 30] [--mm-pairs 10] [--allow-overlap]
-//   the generation metrics of a set of generated motions against DIR's test split, with the
+// rfb eval gen --dataset DIR --motions DIR [--name NAME] [--motions DIR2 [--name NAME2] ...]
+//     [--evaluator CKPT|FILE.pt] --out DIR [--replications 20] [--seed S] [--word-vectors FILE]
+//     [--split test] [--mm-texts 100] [--mm-samples 30] [--mm-pairs 10] [--allow-overlap]
+//   the generation metrics of sets of generated motions against DIR's test split, with the
 //   physics artifact metrics beside them: the paper's Table 1 columns (R-Precision top-1/2/3,
 //   FID, Diversity | Penetrate, Float, Skate), plus MM-Dist and MultiModality, as a Ground-Truth
-//   row and the method's row, written to OUT/table1.json and OUT/table1.md.
+//   row and one row per --motions (in order, named by the --name of the same position), all on
+//   the same reference and seed, written to OUT/table1.json and OUT/table1.md.
 //
 // --motions: HumanML3D layout, new_joint_vecs/<id>.npy (263-d features) for ids of the test
 // split; new_joints/<id>.npy is used for the physics metrics when present (else the joints are
 // recovered from the features); texts/<id>.txt, when present, names the caption the motion was
 // generated from (its first line), else the dataset's first caption of that id is used.
+// --motions/draws/<r>/ (r = 1, 2, ...; the same layout and ids): more draws of the generations
+// (rfb generate --dataset ... --replications R writes them); replication r scores draw r mod R,
+// and the table records R (fewer draws than replications is marked as short of the protocol).
 // --evaluator defaults to the committed data/evaluator/evaluator_quick.ckpt. The real motions of
 // the split must be clips the evaluator never trained on (methods/evaluator/training_record.h):
 // an overlap, or an evaluator that does not record its training clips, is refused (exit 2)
@@ -25,15 +29,16 @@
 // fewer is an InputError naming the directory and the counts. Without multimodal/ the column is
 // left out ("--"). --mm-pairs P (P < S) pairs per caption.
 // The protocol (bench/tables/torch/generation_harness.h): FID of both rows against the split's
-// motions cropped once; each replication re-crops the real motions (Ground-Truth) and draws, for
-// the method, one of each caption's generations (new_joint_vecs/<id>.npy and its repeats in
-// multimodal/<id>/, when there are) and a fresh crop of it. The table records what ran (pairs, Diversity pairs, MultiModality
-// sizes) and marks where it falls short of the reference protocol.
+// motions cropped once; each replication re-crops the real motions (Ground-Truth) and scores, for
+// a method, its draw r mod R with a fresh crop of each motion. The table records what ran
+// (pairs, draws, Diversity pairs, MultiModality sizes) and marks where it falls short of the
+// reference protocol.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <set>
+#include <vector>
 #include <string>
 
 #include "bench/cli/commands.h"
@@ -51,7 +56,8 @@ namespace rfb::cli {
 namespace {
 
 struct EvalGenArgs {
-  std::string dataset, motions, evaluator, name, out, word_vectors, split = "test";
+  std::string dataset, evaluator, out, word_vectors, split = "test";
+  std::vector<std::string> motions, names;  // one row per --motions, named by the --name of the same position
   int replications = metrics::kDefaultReplications;
   int threads = 1;
   std::uint64_t seed = 0;
@@ -113,12 +119,88 @@ std::optional<RepeatedGenerations> LoadRepeatedGenerations(const std::string& mo
   return out;
 }
 
+// One draw of a --motions directory (the directory itself, or draws/<r>/): its motions and the
+// captions they were generated for, matched by row.
+struct LoadedDraw {
+  motion::Dataset generated;
+  std::vector<const std::vector<motion::CaptionToken>*> captions;
+  std::vector<const motion::Features*> features;
+  std::vector<const motion::MotionClip*> clips;
+};
+
+LoadedDraw LoadDraw(const std::string& dir, const motion::Dataset& dataset, const std::set<std::string>& split_ids, const std::string& split) {
+  motion::LoadOptions load;
+  LoadedDraw d;
+  d.generated = motion::LoadHumanML3D(dir, load);
+  if (d.generated.clips.empty()) ThrowInputError(dir, 0, "expected generated motions in new_joint_vecs/");
+  for (const motion::MotionClip& clip : d.generated.clips) {
+    if (!split_ids.count(clip.id)) ThrowInputError(dir + "/new_joint_vecs/" + clip.id + ".npy", 0, "id is not in the dataset's " + split + " split");
+    const std::vector<motion::Caption>& source = clip.captions.empty() ? dataset.Find(clip.id)->captions : clip.captions;
+    if (source.empty()) ThrowInputError(dir + "/texts/" + clip.id + ".txt", 0, "no caption for this motion");
+    d.captions.push_back(&source.front().tokens);
+    d.features.push_back(&clip.features);
+    d.clips.push_back(&clip);
+  }
+  return d;
+}
+
+// A method's row from a --motions directory: draw 0 (the directory) and draws/1, draws/2, ...
+// (each the same ids), the MultiModality repeats of multimodal/ when there are.
+tables::GenerationTableRow MethodRow(const EvalGenArgs& args, const std::string& motions, const std::string& name,
+                                     const evaluator::Evaluator& model, const motion::Dataset& dataset, const std::set<std::string>& split_ids,
+                                     const tables::EncodedSplit& real) {
+  namespace fs = std::filesystem;
+  std::vector<LoadedDraw> draws;
+  draws.push_back(LoadDraw(motions, dataset, split_ids, args.split));
+  for (int r = 1; fs::exists(fs::path(motions) / "draws" / std::to_string(r)); ++r) {
+    const std::string dir = (fs::path(motions) / "draws" / std::to_string(r)).string();
+    draws.push_back(LoadDraw(dir, dataset, split_ids, args.split));
+    if (draws.back().generated.clips.size() != draws.front().generated.clips.size() ||
+        !std::equal(draws.back().clips.begin(), draws.back().clips.end(), draws.front().clips.begin(),
+                    [](const motion::MotionClip* a, const motion::MotionClip* b) { return a->id == b->id; })) {
+      ThrowInputError(dir, 0, "expected the ids of " + motions + "/new_joint_vecs/ (" + std::to_string(draws.front().clips.size()) +
+                                  " motions), found " + std::to_string(draws.back().clips.size()));
+    }
+  }
+  std::fprintf(stderr, "eval gen: %s: encoding %zu draw(s) of %zu captions (draw r mod %zu in replication r, re-cropped)\n", name.c_str(),
+               draws.size(), draws.front().clips.size(), draws.size());
+  std::vector<tables::MethodDraw> encoded;
+  std::vector<const motion::MotionClip*> all_clips;
+  for (const LoadedDraw& d : draws) {
+    encoded.push_back({model.EncodeTexts(d.captions), d.features});
+    all_clips.insert(all_clips.end(), d.clips.begin(), d.clips.end());
+  }
+  std::vector<Eigen::MatrixXd> multimodality_groups;
+  const std::optional<RepeatedGenerations> repeated = LoadRepeatedGenerations(motions, draws.front().generated, args.multimodality);
+  if (repeated) {
+    std::vector<const motion::Features*> samples;
+    for (const std::vector<motion::Features>& group : repeated->samples) {
+      for (const motion::Features& sample : group) samples.push_back(&sample);
+    }
+    std::fprintf(stderr, "eval gen: %s: encoding %zu repeated generations (%zu captions x %d)\n", name.c_str(), samples.size(),
+                 repeated->ids.size(), args.multimodality.samples_per_text);
+    const Eigen::MatrixXd all = model.EncodeMotions(samples);
+    const Eigen::Index per_group = args.multimodality.samples_per_text;
+    for (size_t g = 0; g < repeated->ids.size(); ++g) {
+      multimodality_groups.push_back(all.middleRows(static_cast<Eigen::Index>(g) * per_group, per_group));
+    }
+  } else {
+    std::fprintf(stderr, "eval gen: no %s/multimodal/: MultiModality left out\n", motions.c_str());
+  }
+  return {name, tables::MethodMetrics(model, real, encoded, args.seed, args.replications, multimodality_groups, args.multimodality),
+          PooledArtifacts(all_clips)};
+}
+
 void RunEvalGen(const EvalGenArgs& args) {
   if (args.multimodality.texts < 1 || args.multimodality.pairs_per_text < 1 ||
       args.multimodality.samples_per_text <= args.multimodality.pairs_per_text) {
     ThrowInputError("--mm-texts/--mm-samples/--mm-pairs", 0,
                     "expected texts >= 1, pairs >= 1 and samples > pairs, got " + std::to_string(args.multimodality.texts) + ", " +
                         std::to_string(args.multimodality.samples_per_text) + ", " + std::to_string(args.multimodality.pairs_per_text));
+  }
+  if (!args.names.empty() && args.names.size() != args.motions.size()) {
+    ThrowInputError("--name", 0, "expected one --name per --motions (" + std::to_string(args.motions.size()) + "), got " +
+                                     std::to_string(args.names.size()));
   }
   evaluator::Evaluator::SetThreads(args.threads);
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
@@ -133,66 +215,19 @@ void RunEvalGen(const EvalGenArgs& args) {
   const std::string note = evaluator::GuardTrainingOverlap(model, dataset, args.split, args.allow_overlap);
   if (!note.empty()) std::fprintf(stderr, "eval gen: %s\n", note.c_str());
   const std::set<std::string> split_ids(split->second.begin(), split->second.end());
-  const motion::Dataset generated = motion::LoadHumanML3D(args.motions, load);
-  if (generated.clips.empty()) ThrowInputError(args.motions, 0, "expected generated motions in new_joint_vecs/");
-
-  // Captions and motions of the generated set, matched by row.
-  std::vector<const std::vector<motion::CaptionToken>*> captions;
-  std::vector<const motion::Features*> features;
-  std::vector<const motion::MotionClip*> clips;
-  for (const motion::MotionClip& clip : generated.clips) {
-    if (!split_ids.count(clip.id)) {
-      ThrowInputError(args.motions + "/new_joint_vecs/" + clip.id + ".npy", 0, "id is not in the dataset's " + args.split + " split");
-    }
-    const motion::MotionClip* real = dataset.Find(clip.id);
-    const std::vector<motion::Caption>& source = clip.captions.empty() ? real->captions : clip.captions;
-    if (source.empty()) ThrowInputError(args.motions + "/texts/" + clip.id + ".txt", 0, "no caption for this motion");
-    captions.push_back(&source.front().tokens);
-    features.push_back(&clip.features);
-    clips.push_back(&clip);
-  }
-  std::fprintf(stderr, "eval gen: encoding %zu captions (their motions: re-cropped each replication)\n", clips.size());
-  const Eigen::MatrixXd text = model.EncodeTexts(captions);
-  std::vector<Eigen::MatrixXd> multimodality_groups;
-  // Each caption's pool of generations: its motion, and its repeats when it has them.
-  std::vector<std::vector<const motion::Features*>> pools;
-  for (const motion::Features* f : features) pools.push_back({f});
-  const std::optional<RepeatedGenerations> repeated = LoadRepeatedGenerations(args.motions, generated, args.multimodality);
-  if (repeated) {
-    for (size_t g = 0; g < repeated->ids.size(); ++g) {
-      const auto it = std::find_if(clips.begin(), clips.end(), [&](const motion::MotionClip* c) { return c->id == repeated->ids[g]; });
-      for (const motion::Features& sample : repeated->samples[g]) pools[static_cast<size_t>(it - clips.begin())].push_back(&sample);
-    }
-    std::vector<const motion::Features*> samples;
-    for (const std::vector<motion::Features>& group : repeated->samples) {
-      for (const motion::Features& sample : group) samples.push_back(&sample);
-    }
-    std::fprintf(stderr, "eval gen: encoding %zu repeated generations (%zu captions x %d)\n", samples.size(), repeated->ids.size(),
-                 args.multimodality.samples_per_text);
-    const Eigen::MatrixXd encoded = model.EncodeMotions(samples);
-    const Eigen::Index per_group = args.multimodality.samples_per_text;
-    for (size_t g = 0; g < repeated->ids.size(); ++g) {
-      multimodality_groups.push_back(encoded.middleRows(static_cast<Eigen::Index>(g) * per_group, per_group));
-    }
-  } else {
-    std::fprintf(stderr, "eval gen: no %s/multimodal/: MultiModality left out\n", args.motions.c_str());
-  }
   std::fprintf(stderr, "eval gen: encoding the %s split\n", args.split.c_str());
   const tables::EncodedSplit real = tables::EncodeSplit(model, dataset, args.split);
 
+  tables::GenerationTable table;
   std::vector<const motion::MotionClip*> real_clips;
   for (const std::string& id : real.clip_ids) real_clips.push_back(dataset.Find(id));
-  tables::GenerationTableRow ground_truth{"Ground-Truth", tables::GroundTruthMetrics(model, real, args.seed, args.replications),
-                                          PooledArtifacts(real_clips)};
-  const std::string name = args.name.empty() ? std::filesystem::path(args.motions).filename().string() : args.name;
-  tables::GenerationTableRow method{name, tables::MethodMetrics(model, real, text, pools, args.seed, args.replications,
-                                                                multimodality_groups, args.multimodality),
-                                    PooledArtifacts(clips)};
-
-  tables::GenerationTable table;
-  table.title = "Generation metrics: " + std::to_string(clips.size()) + " motions vs the " + args.split + " split of " + args.dataset +
-                " (evaluator " + model.Describe() + "; FID of every row against the " + args.split + " split's motions cropped once)";
-  table.rows = {ground_truth, method};
+  table.rows.push_back({"Ground-Truth", tables::GroundTruthMetrics(model, real, args.seed, args.replications), PooledArtifacts(real_clips)});
+  for (size_t m = 0; m < args.motions.size(); ++m) {
+    const std::string name = args.names.empty() ? std::filesystem::path(args.motions[m]).filename().string() : args.names[m];
+    table.rows.push_back(MethodRow(args, args.motions[m], name, model, dataset, split_ids, real));
+  }
+  table.title = "Generation metrics vs the " + args.split + " split of " + args.dataset + " (" + std::to_string(real.clip_ids.size()) +
+                " clips; evaluator " + model.Describe() + "; FID of every row against the " + args.split + " split's motions cropped once)";
   if (!note.empty()) table.notes.push_back(note);
   std::filesystem::create_directories(args.out);
   WriteFileAtomically(args.out + "/table1.json", tables::GenerationTableJsonText(table));
@@ -211,9 +246,10 @@ void AddEvalCommands(CLI::App& app) {
   auto args = std::make_shared<EvalGenArgs>();
   auto* gen = group->add_subcommand("gen", "generation metrics and physics artifacts of generated motions (Table 1)");
   gen->add_option("--dataset", args->dataset, "the real dataset (HumanML3D layout) with the test split")->required();
-  gen->add_option("--motions", args->motions, "generated motions in HumanML3D layout, ids of the test split")->required();
+  gen->add_option("--motions", args->motions, "generated motions in HumanML3D layout, ids of the test split (repeat for more rows)")
+      ->required();
   gen->add_option("--evaluator", args->evaluator, std::string("checkpoint or TorchScript module (default ") + evaluator::kDefaultEvaluator + ")");
-  gen->add_option("--name", args->name, "the method's row name (default: the motions directory's name)");
+  gen->add_option("--name", args->names, "each --motions row's name, in order (default: the motions directory's name)");
   gen->add_option("--out", args->out, "output directory for table1.json and table1.md")->required();
   gen->add_option("--split", args->split, "the split the motions were generated for")->capture_default_str();
   gen->add_option("--replications", args->replications, "replications for the 95% CI")->capture_default_str();

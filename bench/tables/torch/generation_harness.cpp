@@ -107,36 +107,31 @@ GenerationMetrics GroundTruthMetrics(const Evaluator& evaluator, const EncodedSp
       split.reference_motion, options);
 }
 
-GenerationMetrics MethodMetrics(const Evaluator& evaluator, const EncodedSplit& split, const Eigen::MatrixXd& text,
-                                const std::vector<std::vector<const motion::Features*>>& generations, std::uint64_t seed, int replications,
-                                const std::vector<Eigen::MatrixXd>& multimodality, const metrics::MultiModalityOptions& multimodality_options) {
-  if (static_cast<size_t>(text.rows()) != generations.size())
-    throw std::invalid_argument(fmt::format("MethodMetrics: {} captions for {} generation pools", text.rows(), generations.size()));
-  size_t smallest = SIZE_MAX, largest = 0;
-  for (const auto& pool : generations) {
-    if (pool.empty()) throw std::invalid_argument("MethodMetrics: a caption without a generated motion");
-    smallest = std::min(smallest, pool.size());
-    largest = std::max(largest, pool.size());
+GenerationMetrics MethodMetrics(const Evaluator& evaluator, const EncodedSplit& split, const std::vector<MethodDraw>& draws, std::uint64_t seed,
+                                int replications, const std::vector<Eigen::MatrixXd>& multimodality,
+                                const metrics::MultiModalityOptions& multimodality_options) {
+  if (draws.empty()) throw std::invalid_argument("MethodMetrics: no draws of generated motions");
+  for (const MethodDraw& d : draws) {
+    if (static_cast<size_t>(d.text.rows()) != d.motions.size() || d.motions.size() != draws.front().motions.size())
+      throw std::invalid_argument(fmt::format("MethodMetrics: a draw of {} captions and {} motions, draw 0 has {} motions", d.text.rows(),
+                                              d.motions.size(), draws.front().motions.size()));
   }
   GenerationMetricOptions options;
   options.replications = replications;
   options.seed = seed;
-  options.diversity.pairs = DiversityPairs(static_cast<Eigen::Index>(generations.size()));
+  options.diversity.pairs = DiversityPairs(static_cast<Eigen::Index>(draws.front().motions.size()));
   options.multimodality = multimodality_options;
-  options.redrawn = largest > 1 ? fmt::format("generations (pools of {}-{} per caption), crops", smallest, largest)
-                                : "crops of the generated motions";
+  options.generation_draws = static_cast<int>(draws.size());
+  options.redrawn = draws.size() > 1 ? fmt::format("generations (draw r mod {}), crops", draws.size()) : "crops of the generated motions";
   return EvaluateGeneration(
       [&](int replication) {
         std::mt19937_64 rng = DrawStream(seed, replication);
-        std::vector<const motion::Features*> drawn;
+        const MethodDraw& drawn = draws[static_cast<size_t>(replication) % draws.size()];
         std::vector<std::pair<int, int>> ranges;
-        for (const auto& pool : generations) {
-          drawn.push_back(pool.size() > 1 ? pool[metrics::UniformIndex(rng, pool.size())] : pool.front());
-          ranges.emplace_back(0, static_cast<int>(drawn.back()->rows()));
-        }
+        for (const motion::Features* f : drawn.motions) ranges.emplace_back(0, static_cast<int>(f->rows()));
         GenerationDraw d;
-        d.text = text;
-        d.generated = EncodeRandomCrops(evaluator, drawn, ranges, rng);
+        d.text = drawn.text;
+        d.generated = EncodeRandomCrops(evaluator, drawn.motions, ranges, rng);
         d.multimodality = multimodality;
         return d;
       },

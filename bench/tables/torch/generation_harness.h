@@ -11,10 +11,11 @@
 // Ground-Truth row: each replication draws one caption per clip (as T2M's loader), a fresh
 // random crop of its range (RandomCrop in methods/evaluator/inputs.h) and a fresh shuffle, so
 // its FID against the reference is the sampling floor.
-// A method's row: caption i with a generated motion for it; each replication draws one of the
-// caption's generations (its pool: the generation and any repeats) and a fresh random crop of it,
-// so the method's FID has a spread. MultiModality groups (repeated generations per caption) are
-// encoded once; their draws are the metric's own.
+// A method's row: caption i with a generated motion for it, in R draws (each a caption per clip
+// and its generation, e.g. `rfb generate --dataset --replications R`); replication r scores draw
+// r mod R, each motion freshly cropped, so the method's FID has a spread, and with R = 20 every
+// replication scores generations of its own (MLD's protocol). MultiModality groups (repeated
+// generations per caption) are encoded once; their draws are the metric's own.
 // Diversity uses 300 pairs, or N - 1 for a set of N <= 300 (recorded as a shortfall).
 #pragma once
 
@@ -58,13 +59,19 @@ int DiversityPairs(Eigen::Index samples);
 GenerationMetrics GroundTruthMetrics(const evaluator::Evaluator& evaluator, const EncodedSplit& split, std::uint64_t seed,
                                      int replications = metrics::kDefaultReplications);
 
-// A method's row: `text` (N x 512) matched row by row with `generations` (N pools of at least
-// one generated motion each, raw HumanML3D features), FID against `split.reference_motion`.
-// `multimodality`: optional groups of repeated generations (samples x 512 each), scored with
-// `multimodality_options`.
-GenerationMetrics MethodMetrics(const evaluator::Evaluator& evaluator, const EncodedSplit& split, const Eigen::MatrixXd& text,
-                                const std::vector<std::vector<const motion::Features*>>& generations, std::uint64_t seed,
-                                int replications = metrics::kDefaultReplications,
+// One draw of a method's generations: row i of `text` (N x 512) is the caption that motions[i]
+// (raw HumanML3D features) was generated for.
+struct MethodDraw {
+  Eigen::MatrixXd text;
+  std::vector<const motion::Features*> motions;
+};
+
+// A method's row: replication r scores draws[r mod draws.size()] (see the header comment), FID
+// against `split.reference_motion`. `multimodality`: optional groups of repeated generations
+// (samples x 512 each), scored with `multimodality_options`. std::invalid_argument for no draws or
+// draws of different sizes.
+GenerationMetrics MethodMetrics(const evaluator::Evaluator& evaluator, const EncodedSplit& split, const std::vector<MethodDraw>& draws,
+                                std::uint64_t seed, int replications = metrics::kDefaultReplications,
                                 const std::vector<Eigen::MatrixXd>& multimodality = {},
                                 const metrics::MultiModalityOptions& multimodality_options = {});
 
