@@ -32,21 +32,29 @@ std::vector<std::uint64_t> ClipContentHashes(const motion::Dataset& dataset, con
   return hashes;
 }
 
-TrainingOverlap FindTrainingOverlap(const Evaluator& evaluator, const motion::Dataset& dataset, const std::string& split) {
+TrainingOverlap FindOverlapWith(const std::vector<std::uint64_t>& trained, const motion::Dataset& dataset, const std::string& split) {
   const auto found = dataset.splits.find(split);
   if (found == dataset.splits.end()) ThrowInputError(dataset.root + "/" + split + ".txt", 0, "no such split");
   TrainingOverlap overlap;
   overlap.scored = static_cast<int>(found->second.size());
-  const auto& trained = evaluator.training_clips();
-  if (!trained) return overlap;
   overlap.known = true;
   for (const std::string& id : found->second) {
     const motion::MotionClip* clip = dataset.Find(id);
     if (!clip || clip->features.rows() == 0) continue;  // EncodeSplit names such a clip
-    if (std::binary_search(trained->begin(), trained->end(), ClipContentHash(clip->features))) {
+    if (std::binary_search(trained.begin(), trained.end(), ClipContentHash(clip->features))) {
       if (overlap.overlapping++ == 0) overlap.example_id = id;
     }
   }
+  return overlap;
+}
+
+TrainingOverlap FindTrainingOverlap(const Evaluator& evaluator, const motion::Dataset& dataset, const std::string& split) {
+  const auto& trained = evaluator.training_clips();
+  if (trained) return FindOverlapWith(*trained, dataset, split);
+  const auto found = dataset.splits.find(split);
+  if (found == dataset.splits.end()) ThrowInputError(dataset.root + "/" + split + ".txt", 0, "no such split");
+  TrainingOverlap overlap;
+  overlap.scored = static_cast<int>(found->second.size());
   return overlap;
 }
 

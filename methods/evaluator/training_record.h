@@ -40,6 +40,9 @@ struct TrainingOverlap {
 
 // Which clips of `dataset`'s split `split` the evaluator trained on. InputError for an unknown split.
 TrainingOverlap FindTrainingOverlap(const Evaluator& evaluator, const motion::Dataset& dataset, const std::string& split);
+// Which clips of the split are among `trained` (sorted content hashes, e.g. the record of a
+// generator's checkpoint); `known` is true. InputError for an unknown split.
+TrainingOverlap FindOverlapWith(const std::vector<std::uint64_t>& trained, const motion::Dataset& dataset, const std::string& split);
 
 // The guard of the scorers: throws InputError naming the dataset's split, how many clips overlap
 // and one example id (or that the training set is unknown) unless `allow_overlap`; returns the

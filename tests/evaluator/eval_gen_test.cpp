@@ -174,7 +174,7 @@ TEST_F(EvalGenMultiModality, ReplicationRScoresDrawRModRAndRowsShareOneTable) {
   // Replication 1 of "two draws" scores the one motion at chance: its mean falls by about half.
   EXPECT_LT(drawn.top1.mean, one.top1.mean - 0.2);
   EXPECT_GT(drawn.fid.mean, 5.0 * one.fid.mean);
-  EXPECT_NE(ReadText(dir_ + "/table/table1.md").find("2 generations per caption for 2 replications"), std::string::npos);
+  EXPECT_NE(ReadText(dir_ + "/table/table1.md").find("Diversity 44 pairs; 2 generations per caption."), std::string::npos);
 
   // A draw without every id of draw 0 is an input error naming it; a --name too many as well.
   fs::remove(two + "/draws/1/new_joint_vecs/" + ids.back() + ".npy");

@@ -178,5 +178,48 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   EXPECT_NE(result.output.find("motion generator fine-tuned: 1 epochs on 3 clips"), std::string::npos) << result.output;
 }
 
+TEST(GeneratorCli, EvalGenRefusesASplitTheGeneratorTrainedOn) {
+  // A tiny generator trained on a 300-clip corpus of seed 5; a 400-clip corpus of the same seed
+  // has the same clips under the same ids, so its test split holds clips of that train split.
+  const std::string dir = test::TempDir();
+  motion::CorpusOptions options;
+  options.seed = 5;
+  options.clips = 300;
+  motion::WriteCorpus(dir + "/c300", options);
+  options.clips = 400;
+  motion::WriteCorpus(dir + "/c400", options);
+  test::CliResult result = test::RunCli("generator train-vae --dataset " + dir + "/c300 --out " + dir +
+                                        "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 16");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  result = test::RunCli("generator train-mg --vae " + dir + "/vae.ckpt --dataset " + dir + "/c300 --out " + dir +
+                        "/mg.ckpt --epochs 1 --batch 16 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  for (const char* corpus : {"c300", "c400"}) {
+    result = test::RunCli("generate --dataset " + dir + "/" + corpus + " --mg " + dir + "/mg.ckpt --mm-texts 0 --steps 2 --out " + dir +
+                          "/gen_" + corpus);
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+  }
+  auto eval = [&](const std::string& corpus, const std::string& motions, const std::string& extra) {
+    return test::RunCli("eval gen --dataset " + dir + "/" + corpus + " --motions " + motions + " --out " + dir + "/table_" + corpus +
+                        " --replications 2" + extra);
+  };
+  result = eval("c300", dir + "/gen_c300", "");
+  EXPECT_EQ(result.exit_code, 0) << "its own test split is disjoint from its training clips: " << result.output;
+
+  result = eval("c400", dir + "/gen_c400", "");
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_NE(result.output.find("are clips the generator " + dir + "/mg.ckpt was trained on"), std::string::npos) << result.output;
+  EXPECT_FALSE(fs::exists(dir + "/table_c400/table1.json"));
+  result = eval("c400", dir + "/gen_c400", " --allow-overlap");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(ReadText(dir + "/table_c400/table1.md").find("was trained on; these numbers are not a held-out evaluation"), std::string::npos);
+
+  // A manifest naming a checkpoint that is not there cannot show the split clean: refused too.
+  fs::rename(dir + "/mg.ckpt", dir + "/moved.ckpt");
+  result = eval("c300", dir + "/gen_c300", "");
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_NE(result.output.find("is not there"), std::string::npos) << result.output;
+}
+
 }  // namespace
 }  // namespace rfb::generator

@@ -17,7 +17,9 @@
 // --evaluator defaults to the committed data/evaluator/evaluator_quick.ckpt. The real motions of
 // the split must be clips the evaluator never trained on (methods/evaluator/training_record.h):
 // an overlap, or an evaluator that does not record its training clips, is refused (exit 2)
-// unless --allow-overlap, and then the table's note says so.
+// unless --allow-overlap, and then the table's note says so. Likewise the generator: when
+// --motions/manifest.json names the checkpoint the motions were sampled from, a scored split
+// sharing clips with that checkpoint's training clips (or a checkpoint that is not there).
 //
 // MultiModality (REFERENCES.md §7: 100 captions x 30 generations, mean L2 over 10 random pairs
 // per caption) reads repeated generations from
@@ -38,8 +40,10 @@
 #include <filesystem>
 #include <optional>
 #include <set>
-#include <vector>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "bench/cli/commands.h"
 #include "bench/metrics/physics_artifacts.h"
@@ -47,6 +51,7 @@
 #include "bench/tables/torch/generation_harness.h"
 #include "methods/evaluator/evaluator.h"
 #include "methods/evaluator/training_record.h"
+#include "methods/generator/latent_diffusion.h"
 #include "methods/motion/features.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
@@ -144,6 +149,39 @@ LoadedDraw LoadDraw(const std::string& dir, const motion::Dataset& dataset, cons
   return d;
 }
 
+// The guard against a generator scored on clips it trained on: when --motions/manifest.json
+// names the generator checkpoint it was sampled from (rfb generate writes it), the scored split
+// must share no clip with the checkpoint's record of its training clips; refused (InputError)
+// unless --allow-overlap, and then the returned note says so. A missing checkpoint is refused
+// alike (nothing shows the split is clean); a directory without a manifest naming one (e.g.
+// reconstructions) returns "".
+std::string GuardGeneratorOverlap(const EvalGenArgs& args, const std::string& motions, const evaluator::WordVectors& vectors,
+                                  const motion::Dataset& dataset) {
+  const std::string manifest_path = motions + "/manifest.json";
+  if (!std::filesystem::exists(manifest_path)) return "";
+  const nlohmann::json manifest = nlohmann::json::parse(ReadFileToString(manifest_path), nullptr, false);
+  if (manifest.is_discarded()) ThrowInputError(manifest_path, 0, "not JSON");
+  if (!manifest.contains("checkpoint") || !manifest["checkpoint"].is_string()) return "";
+  const std::string checkpoint = manifest["checkpoint"].get<std::string>();
+  std::string problem;
+  if (!std::filesystem::exists(checkpoint)) {
+    problem = "the generator checkpoint " + checkpoint + " named in " + manifest_path +
+              " is not there, so the scored set cannot be shown to be disjoint from its training clips";
+  } else {
+    const generator::MotionGenerator mg = generator::MotionGenerator::Load(checkpoint, vectors);
+    const evaluator::TrainingOverlap overlap = evaluator::FindOverlapWith(mg.trained_clips(), dataset, args.split);
+    if (overlap.overlapping > 0) {
+      problem = std::to_string(overlap.overlapping) + " of the " + std::to_string(overlap.scored) + " scored clips (e.g. " +
+                overlap.example_id + ") are clips the generator " + checkpoint + " was trained on";
+    }
+  }
+  if (problem.empty()) return "";
+  if (!args.allow_overlap) {
+    ThrowInputError(args.dataset + "/" + args.split + ".txt", 0, problem + "; score a split it never trained on, or pass --allow-overlap");
+  }
+  return "--allow-overlap: " + problem + "; these numbers are not a held-out evaluation.";
+}
+
 // A method's row from a --motions directory: draw 0 (the directory) and draws/1, draws/2, ...
 // (each the same ids), the MultiModality repeats of multimodal/ when there are.
 tables::GenerationTableRow MethodRow(const EvalGenArgs& args, const std::string& motions, const std::string& name,
@@ -222,13 +260,20 @@ void RunEvalGen(const EvalGenArgs& args) {
   std::vector<const motion::MotionClip*> real_clips;
   for (const std::string& id : real.clip_ids) real_clips.push_back(dataset.Find(id));
   table.rows.push_back({"Ground-Truth", tables::GroundTruthMetrics(model, real, args.seed, args.replications), PooledArtifacts(real_clips)});
+  std::vector<std::string> notes;
+  if (!note.empty()) notes.push_back(note);
   for (size_t m = 0; m < args.motions.size(); ++m) {
     const std::string name = args.names.empty() ? std::filesystem::path(args.motions[m]).filename().string() : args.names[m];
+    const std::string generator_note = GuardGeneratorOverlap(args, args.motions[m], vectors, dataset);
+    if (!generator_note.empty()) {
+      std::fprintf(stderr, "eval gen: %s: %s\n", name.c_str(), generator_note.c_str());
+      notes.push_back(name + ": " + generator_note);
+    }
     table.rows.push_back(MethodRow(args, args.motions[m], name, model, dataset, split_ids, real));
   }
   table.title = "Generation metrics vs the " + args.split + " split of " + args.dataset + " (" + std::to_string(real.clip_ids.size()) +
                 " clips; evaluator " + model.Describe() + "; FID of every row against the " + args.split + " split's motions cropped once)";
-  if (!note.empty()) table.notes.push_back(note);
+  table.notes = notes;
   std::filesystem::create_directories(args.out);
   WriteFileAtomically(args.out + "/table1.json", tables::GenerationTableJsonText(table));
   WriteFileAtomically(args.out + "/table1.md", tables::GenerationTableMarkdown(table));
@@ -236,7 +281,7 @@ void RunEvalGen(const EvalGenArgs& args) {
     std::printf("%s: %s | Penetrate %.3f mm | Float %.3f mm | Skate %.3f mm/frame\n", row.method.c_str(), tables::RowText(row.metrics).c_str(),
                 row.physics->penetrate_mm, row.physics->float_mm, row.physics->skate_mm);
   }
-  if (!note.empty()) std::printf("Note: %s\n", note.c_str());
+  for (const std::string& n : table.notes) std::printf("Note: %s\n", n.c_str());
   std::printf("written %s/table1.json and %s/table1.md\n", args.out.c_str(), args.out.c_str());
 }
 
