@@ -119,9 +119,10 @@ std::vector<Family> FlaggedFamilies() {
   return {Family::kSwim, Family::kViolin, Family::kCarryBox, Family::kClimbLadder};
 }
 
-corpus::ClipResult Build(const corpus::BodyShape& body, double stance_width, std::uint64_t seed,
-                         const std::vector<ActionSpec>& actions, int lead_in, int lead_out, int gap, double liveliness) {
-  corpus::ClipBuilder builder(body, stance_width, seed);
+corpus::ClipResult Build(const corpus::BodyShape& body, double stance_width, const corpus::StancePosture& posture,
+                         std::uint64_t seed, const std::vector<ActionSpec>& actions, int lead_in, int lead_out, int gap,
+                         double liveliness) {
+  corpus::ClipBuilder builder(body, stance_width, seed, posture);
   builder.Idle(lead_in);
   for (size_t i = 0; i < actions.size(); ++i) {
     builder.Perform(actions[i]);
@@ -130,6 +131,47 @@ corpus::ClipResult Build(const corpus::BodyShape& body, double stance_width, std
   builder.Idle(lead_out);
   if (builder.num_frames() < kMinFrames) builder.Idle(kMinFrames - builder.num_frames());
   return builder.Finish(liveliness);
+}
+
+// Whether a clip is one gait forwards or backwards (the clips that CropToSteadyGait may cut).
+bool IsStraightGait(const std::vector<ActionSpec>& actions) {
+  if (actions.size() != 1) return false;
+  const ActionSpec& a = actions.front();
+  const bool gait = a.family == Family::kWalk || a.family == Family::kJog || a.family == Family::kRun;
+  return gait && (a.direction == Direction::kForward || a.direction == Direction::kBackward);
+}
+
+// Cuts a gait clip to where its pelvis moves at full speed: from the first to the last frame whose
+// horizontal pelvis speed, averaged over half a second, is at least 90% of its top. A capture
+// that starts and ends mid-stride, as most recorded locomotion clips do. Returns false (and
+// leaves the clip alone) when that would keep fewer than kMinFrames.
+bool CropToSteadyGait(corpus::ClipResult* result) {
+  const JointPositions& joints = result->joints;
+  const int n = static_cast<int>(joints.rows());
+  std::vector<double> step(static_cast<size_t>(n), 0.0), speed(static_cast<size_t>(n), 0.0);
+  for (int f = 1; f < n; ++f) step[f] = std::hypot(joints(f, 0) - joints(f - 1, 0), joints(f, 2) - joints(f - 1, 2));
+  constexpr int kHalfWindow = 5;
+  double top = 0.0;
+  for (int f = 0; f < n; ++f) {
+    const int a = std::max(1, f - kHalfWindow), b = std::min(n - 1, f + kHalfWindow);
+    double sum = 0.0;
+    for (int k = a; k <= b; ++k) sum += step[k];
+    speed[f] = b >= a ? sum / (b - a + 1) : 0.0;
+    top = std::max(top, speed[f]);
+  }
+  int first = 0, last = n - 1;
+  while (first < n && speed[first] < 0.9 * top) ++first;
+  while (last > first && speed[last] < 0.9 * top) --last;
+  const int kept = last - first + 1;
+  if (top <= 0.0 || kept < kMinFrames) return false;
+  result->joints = JointPositions(joints.middleRows(first, kept));
+  std::erase_if(result->flights, [&](const corpus::Flight& f) { return f.takeoff - f.push < first || f.landing + f.absorb > last; });
+  for (corpus::Flight& flight : result->flights) {
+    flight.takeoff -= first;
+    flight.landing -= first;
+  }
+  result->poses.clear();  // not kept by the corpus clip
+  return true;
 }
 
 }  // namespace
@@ -151,16 +193,34 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   std::snprintf(id, sizeof(id), "%06d", index);
   clip.id = id;
   clip.body_scale = rng.Uniform(0.9, 1.1);
-  const double stance_width = rng.Uniform(0.17, 0.25) * clip.body_scale;
+  double stance_width = rng.Uniform(0.17, 0.25) * clip.body_scale;
   corpus::BodyProportions proportions;
   double liveliness = 0.0;
   if (options.realism > 0.0) {
-    const double r = options.realism;
+    const double r = std::min(1.0, options.realism);
     proportions.hip_drop -= r * rng.Uniform(0.0, 0.63);
     proportions.foot_pitch += r * rng.Uniform(0.0, 0.61);
     proportions.arm_hang_abduction = 0.10 + r * rng.Uniform(-0.02, 0.25);
     liveliness = r * rng.Uniform(0.5, 1.5);
     proportions.rig_posture = std::min(1.0, r * rng.Uniform(0.0, 1.0));
+  }
+  corpus::StancePosture posture;
+  bool mid_gait = false;  // a straight gait clip cut to its steady part (CropToSteadyGait)
+  if (options.realism > 1.0) {  // drawn only above 1, so that realism <= 1 keeps its clips
+    const double r = std::min(1.0, options.realism - 1.0);
+    posture.pelvis_forward = r * rng.Uniform(-0.01, 0.12) * clip.body_scale;
+    posture.rest_extension = 0.975 + r * rng.Uniform(0.005, 0.02);
+    posture.max_extension = 0.99 + r * 0.006;
+    posture.gait_width = 1.0 - r * rng.Uniform(0.1, 0.5);
+    posture.lean_scale = 1.0 + r * rng.Uniform(0.0, 1.5);
+    posture.hip_lean = r * rng.Uniform(0.2, 0.6);
+    posture.travel_yaw = r * rng.Uniform(-0.15, 0.15);
+    stance_width *= 1.0 + r * rng.Uniform(0.0, 0.35);
+    proportions.arm_carry_flexion = r * rng.Uniform(0.0, 0.25);
+    proportions.arm_carry_bend = r * rng.Uniform(0.0, 0.12);
+    proportions.arm_carry_abduction = r * rng.Uniform(0.0, 0.15);
+    mid_gait = rng.Chance(0.6 * r);
+    for (double& roll : proportions.spine_roll) roll = r * rng.Uniform(-0.06, 0.06);
   }
   const corpus::BodyShape body = corpus::BodyShape::FromProportions(clip.body_scale, proportions);
   clip.body = body;
@@ -184,7 +244,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   const int gap = rng.Int(0, 4);
   if (clip.actions.front().family == Family::kSwim) lead_in = lead_out = 0;  // starts in the stroke
   const std::uint64_t motion_seed = rng.Next();
-  corpus::ClipResult result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
+  corpus::ClipResult result = Build(body, stance_width, posture, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
   // Too long for 10 s: fewer steps and repetitions (then fewer actions) until it fits.
   for (int attempt = 0; result.joints.rows() > kMaxFrames && attempt < 12; ++attempt) {
     bool shrunk = false;
@@ -204,7 +264,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
       }
     }
     if (!shrunk && clip.actions.size() > 1) clip.actions.pop_back();
-    result = Build(body, stance_width, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
+    result = Build(body, stance_width, posture, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
   }
   if (result.joints.rows() > kMaxFrames) {
     // Still too long (a slow single action): keep the first 10 s. Every action starts from
@@ -212,11 +272,12 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     result.joints.conservativeResize(kMaxFrames, Eigen::NoChange);
     std::erase_if(result.flights, [](const corpus::Flight& f) { return f.landing >= kMaxFrames; });
   }
+  const bool from_rest = !(mid_gait && IsStraightGait(clip.actions) && CropToSteadyGait(&result));
   clip.joints = std::move(result.joints);
   clip.flights = std::move(result.flights);
   clip.diagnostics = result.diagnostics;
   clip.stance_height_clamps = result.stance_height_clamps;
-  clip.captions = corpus::MakeCaptions(clip.actions, rng, 3, clip.body_scale);
+  clip.captions = corpus::MakeCaptions(clip.actions, rng, 3, clip.body_scale, from_rest);
   if (clip.actions.size() == 1) {
     clip.category = corpus::FamilyName(clip.actions.front().family);
     clip.flag = corpus::FlagName(clip.actions.front().family);

@@ -46,6 +46,9 @@ BodyShape BodyShape::FromProportions(double s, const BodyProportions& p) {
   b.foot_vector = foot * Vector3d(0.0, -std::sin(p.foot_pitch), std::cos(p.foot_pitch));
   b.ankle_height = -b.foot_vector.y();
   b.arm_hang_abduction = p.arm_hang_abduction;
+  b.arm_carry_flexion = p.arm_carry_flexion;
+  b.arm_carry_bend = p.arm_carry_bend;
+  b.arm_carry_abduction = p.arm_carry_abduction;
   // Directions of the upright posture (unit vectors, blended with the defaults by rig_posture).
   auto blend = [&](Vector3d& bone, const Vector3d& upright) {
     const double length = bone.norm();
@@ -57,6 +60,8 @@ BodyShape BodyShape::FromProportions(double s, const BodyProportions& p) {
   blend(b.neck, Vector3d(0.0, 1.0, -0.02));
   blend(b.head, Vector3d(0.0, 1.0, 0.09));
   blend(b.shoulder, Vector3d(0.94, -0.14, -0.31));
+  Vector3d* spine[3] = {&b.spine1, &b.spine2, &b.spine3};
+  for (int k = 0; k < 3; ++k) *spine[k] = Eigen::AngleAxisd(p.spine_roll[k], Vector3d::UnitZ()) * *spine[k];
   return b;
 }
 
@@ -229,7 +234,9 @@ ArmPose ArmFromAngles(const BodyShape& body, Side side, double abduction, double
   return arm;
 }
 
-ArmPose HangingArm(const BodyShape& body, Side side) { return ArmFromAngles(body, side, body.arm_hang_abduction, 0.04, 0.97); }
+ArmPose HangingArm(const BodyShape& body, Side side) {
+  return ArmFromAngles(body, side, body.arm_hang_abduction, 0.04 + body.arm_carry_flexion, 0.97 - body.arm_carry_bend);
+}
 
 ArmPose BlendArm(const ArmPose& a, const ArmPose& b, double weight) {
   ArmPose out;

@@ -26,10 +26,19 @@ struct BodyProportions {
   double hip_drop = 0.888;         // rad, pelvis -> hip offset below the horizontal (its length kept)
   double foot_pitch = 0.387;       // rad, ankle -> ball of the foot below the horizontal (flat foot)
   double arm_hang_abduction = 0.10;  // rad, arms hanging at rest away from the sides
+  // How the arms are carried, at rest and in a gait's swing: hands further forward (rad of
+  // flexion), elbows more bent (less shoulder-wrist reach, fraction of the arm length), and in a
+  // gait held further out (rad of abduction). 0: the defaults, nearly straight hanging arms.
+  double arm_carry_flexion = 0.0;
+  double arm_carry_bend = 0.0;
+  double arm_carry_abduction = 0.0;
   // 0: the S-curved spine and forward head of HumanML3D's (SMPL's) skeleton, shoulders level with
   // the collars; 1: a capture rig's straight, upright spine chain, the head nearly upright and the
   // shoulder joints set back from the collars. Bone directions are blended, lengths kept.
   double rig_posture = 0.0;
+  // rad, spine1, spine2 and spine3 bones tilted sideways (about the forward axis): the small
+  // left-right asymmetry of a real spine, or of a rig's spine joints placed off the midline.
+  double spine_roll[3] = {0.0, 0.0, 0.0};
 };
 
 // Bone lengths and rest offsets, from HumanML3D's skeleton proportions (about 1.70 m tall at
@@ -47,6 +56,9 @@ struct BodyShape {
   double upper_arm = 0.0;     // shoulder -> elbow
   double forearm = 0.0;       // elbow -> wrist
   double arm_hang_abduction = 0.10;  // rad, the hanging arms' rest pose (HangingArm)
+  double arm_carry_flexion = 0.0;    // rad, BodyProportions
+  double arm_carry_bend = 0.0;       // fraction of the arm length, BodyProportions
+  double arm_carry_abduction = 0.0;  // rad, BodyProportions
 
   static BodyShape FromScale(double scale);
   // FromScale with the proportions' directions (the foot keeps its length, the ball of the foot

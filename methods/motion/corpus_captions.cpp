@@ -408,10 +408,11 @@ std::vector<std::string> VerbPhraseTemplates(const ActionSpec& action) {
   return all;
 }
 
-std::vector<TaggedCaption> MakeCaptions(const std::vector<ActionSpec>& actions, Rng& rng, int count, double body_scale) {
+std::vector<TaggedCaption> MakeCaptions(const std::vector<ActionSpec>& actions, Rng& rng, int count, double body_scale,
+                                        bool clip_from_rest) {
   std::vector<TaggedCaption> captions;
   std::set<std::string> seen;
-  const bool from_rest = actions.size() != 1 || actions.front().family != Family::kSwim;
+  const bool from_rest = clip_from_rest && (actions.size() != 1 || actions.front().family != Family::kSwim);
   const auto& frames = Frames(static_cast<int>(actions.size()), from_rest);
   for (int attempt = 0; attempt < 200 && static_cast<int>(captions.size()) < count; ++attempt) {
     const Subject& subject = rng.Pick(Subjects());

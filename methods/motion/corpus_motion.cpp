@@ -11,7 +11,6 @@ namespace rfb::motion::corpus {
 namespace {
 
 constexpr double kDt = kFrameTime;
-constexpr double kStanceExtension = 0.99;  // a planted leg never straightens beyond this (hip-ankle / leg)
 constexpr double kSwingExtension = 0.995;
 constexpr double kToeOut = 0.06;           // rad, feet turned slightly outwards
 
@@ -185,15 +184,18 @@ struct ClipBuilder::Path {
 
 // --- Builder basics -------------------------------------------------------------------------
 
-ClipBuilder::ClipBuilder(const BodyShape& body, double stance_width_m, std::uint64_t seed)
-    : body_(body), half_width_(0.5 * stance_width_m), rng_(seed) {
+ClipBuilder::ClipBuilder(const BodyShape& body, double stance_width_m, std::uint64_t seed,
+                         const StancePosture& posture)
+    : body_(body), half_width_(0.5 * stance_width_m), rng_(seed), posture_(posture) {
   foot_position_[kLeft] = Vector3d(half_width_, body_.ankle_height, 0.0);
   foot_position_[kRight] = Vector3d(-half_width_, body_.ankle_height, 0.0);
   foot_yaw_[kLeft] = kToeOut;
   foot_yaw_[kRight] = -kToeOut;
   const double lateral = half_width_ - body_.hip_offset.x();
-  const double reach = 0.975 * body_.LegLength();
-  rest_height_ = body_.ankle_height + std::sqrt(reach * reach - lateral * lateral) - body_.hip_offset.y();
+  const double reach = posture_.rest_extension * body_.LegLength();
+  const double forward = posture_.pelvis_forward;
+  rest_height_ = body_.ankle_height + std::sqrt(reach * reach - lateral * lateral - forward * forward) -
+                 body_.hip_offset.y();
 }
 
 Vector3d ClipBuilder::RestPelvis() const {
@@ -420,10 +422,11 @@ void ClipBuilder::RunGait(const Path& path, const std::vector<GaitStep>& steps, 
     PoseFrame& pose = frames_[f];
     pose.pelvis.x() = position.x();
     pose.pelvis.z() = position.z();
-    pose.heading = heading;
     const double r = speed_fraction(f);
+    pose.heading = heading + posture_.travel_yaw * r;
     pose.desired_height = rest + (desired_height - rest) * r;
     pose.spine_bend.x() += lean * r;
+    pose.pelvis_tilt.x() += posture_.hip_lean * lean * r;
   }
 
   // Footsteps: each foot lands where the path will put its side at mid-stance; the last step of
@@ -498,7 +501,8 @@ void ClipBuilder::RunGait(const Path& path, const std::vector<GaitStep>& steps, 
       }
       const double flexion = arm_swing * std::clamp(drive, -1.2, 1.2);
       const double reach = march || arm_swing > 0.5 ? 0.97 - 0.3 * r : 0.97;
-      ArmPose swing = ArmFromAngles(body_, side, 0.12, flexion, reach);
+      ArmPose swing = ArmFromAngles(body_, side, 0.12 + body_.arm_carry_abduction, flexion + body_.arm_carry_flexion,
+                                    reach - body_.arm_carry_bend);
       pose.arm[side] = BlendArm(HangingArm(body_, side), swing, std::max(r, march ? 1.0 : 0.0) *
                                                                  Envelope(f, first, end, 3));
     }
@@ -553,7 +557,7 @@ void ClipBuilder::Locomote(const ActionSpec& spec) {
     step.side = i % 2 == 0 ? lead : Other(lead);
     const int swing = i < 2 ? period - double_support : 2 * period - stance[static_cast<size_t>(i - 2)];
     step.liftoff = step.touchdown - swing;
-    step.lateral = SideSign(step.side) * half_width_;
+    step.lateral = SideSign(step.side) * half_width_ * (walk ? posture_.gait_width : posture_.gait_width * posture_.gait_width);
     step.lift = lift;
   }
   const int end = last_touchdown + 4;
@@ -567,7 +571,8 @@ void ClipBuilder::Locomote(const ActionSpec& spec) {
   path.direction = (spec.direction == Direction::kBackward ? -1.0 : 1.0) * HeadingForward(heading_);
   path.length = speed * kDt * profile.distance_frames;
 
-  const double lean = (walk ? 0.04 : (jog ? 0.10 : 0.16)) * (spec.direction == Direction::kBackward ? -0.6 : 1.0);
+  const double lean = (walk ? 0.04 : (jog ? 0.10 : 0.16)) * posture_.lean_scale *
+                      (spec.direction == Direction::kBackward ? -0.6 : 1.0);
   const double extension = walk ? 0.97 : (jog ? 0.95 : 0.94);
   const double desired = rest_height_ - (0.975 - extension) * body_.LegLength();
   const double arm_swing = walk ? 0.35 : (jog ? 0.6 : 0.8);
@@ -1653,9 +1658,12 @@ ClipResult ClipBuilder::Finish(double liveliness) {
   const int n = num_frames();
   std::vector<double> limit(static_cast<size_t>(n)), base(static_cast<size_t>(n)), height(static_cast<size_t>(n));
   std::vector<char> constrained(static_cast<size_t>(n), 0), in_flight(static_cast<size_t>(n), 0);
+  if (posture_.pelvis_forward != 0.0) {
+    for (PoseFrame& pose : frames_) pose.pelvis += posture_.pelvis_forward * HeadingForward(pose.heading);
+  }
   for (int f = 0; f < n; ++f) {
     bool any = false;
-    limit[f] = ReachLimit(body_, frames_[f], kStanceExtension, &any);
+    limit[f] = ReachLimit(body_, frames_[f], posture_.max_extension, &any);
     constrained[f] = any;
     base[f] = any ? SoftMin(frames_[f].desired_height, limit[f] - 0.002, 0.01) : frames_[f].desired_height;
   }

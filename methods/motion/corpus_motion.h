@@ -96,9 +96,28 @@ struct ClipResult {
   int stance_height_clamps = 0;      // frames where the pelvis arc had to be lowered to keep a foot planted
 };
 
+// How one person stands, beyond the body's proportions. The defaults are HumanML3D-like: the
+// pelvis straight above the feet, knees a little bent. Captured people differ: many stand with
+// the pelvis ahead of the ankles (the legs sloping back from the hips, as Bandai-2's standing
+// clips do by about 9 cm) and the knees straighter or softer, and they run and walk with the feet
+// trailing further behind.
+struct StancePosture {
+  double pelvis_forward = 0.0;    // m, pelvis ahead of the point between the feet, in every frame
+  double rest_extension = 0.975;  // standing hip-ankle distance / leg length
+  double max_extension = 0.99;    // a planted leg never straightens beyond this (hip-ankle / leg)
+  // Walking and running feet land closer to the line of travel than they stand: the steps'
+  // distance from the path as a fraction of the standing half width (running takes this squared).
+  double gait_width = 1.0;
+  double lean_scale = 1.0;        // times the forward trunk lean of walking, jogging and running
+  double hip_lean = 0.0;          // the pelvis pitched forward by this fraction of that lean as well
+  // rad, the hips and shoulders turned from the direction of travel while walking or running
+  // (a crabbing gait; a capture rig's hip joints set asymmetrically reads the same).
+  double travel_yaw = 0.0;
+};
+
 class ClipBuilder {
  public:
-  ClipBuilder(const BodyShape& body, double stance_width_m, std::uint64_t seed);
+  ClipBuilder(const BodyShape& body, double stance_width_m, std::uint64_t seed, const StancePosture& posture = {});
 
   // Appends the frames of one action (from rest to rest).
   void Perform(const ActionSpec& spec);
@@ -190,6 +209,7 @@ class ClipBuilder {
   BodyShape body_;
   double half_width_;
   Rng rng_;
+  StancePosture posture_;
   double rest_height_;
   std::vector<PoseFrame> frames_;
   std::vector<Flight> flights_;

@@ -35,6 +35,19 @@ const std::vector<CorpusClip>& Sample() {
   return clips;
 }
 
+// The same seed at realism 2 (stance posture, arm carriage, gaits cut mid-stride).
+const std::vector<CorpusClip>& RealismTwoSample() {
+  static const std::vector<CorpusClip> clips = [] {
+    CorpusOptions options;
+    options.clips = 800;
+    options.seed = 11;
+    options.threads = 2;
+    options.realism = 2.0;
+    return GenerateCorpus(options);
+  }();
+  return clips;
+}
+
 constexpr int kFeet[4] = {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot};
 
 TEST(Corpus, SameSeedGivesTheSameClipsAndThreadsDoNotMatter) {
@@ -57,9 +70,9 @@ TEST(Corpus, SameSeedGivesTheSameClipsAndThreadsDoNotMatter) {
   }
 }
 
-TEST(Corpus, ClipsAreKinematicallyClean) {
+void ExpectKinematicallyClean(const std::vector<CorpusClip>& clips) {
   std::vector<metrics::ClipArtifacts> pooled;
-  for (const CorpusClip& clip : Sample()) {
+  for (const CorpusClip& clip : clips) {
     const JointPositions& j = clip.joints;
     ASSERT_GE(j.rows(), 40) << clip.id;
     ASSERT_LE(j.rows(), 200) << clip.id;
@@ -91,15 +104,18 @@ TEST(Corpus, ClipsAreKinematicallyClean) {
     }
   }
   const metrics::PhysicsArtifacts all = metrics::PoolArtifacts(pooled);
-  std::printf("synthetic corpus (%zu clips): Penetrate %.3f mm, Float %.2f mm, Skate %.3f mm/frame\n", Sample().size(),
+  std::printf("synthetic corpus (%zu clips): Penetrate %.3f mm, Float %.2f mm, Skate %.3f mm/frame\n", clips.size(),
               all.penetrate_mm, all.float_mm, all.skate_mm);
   EXPECT_EQ(all.penetrate_mm, 0.0);
   EXPECT_LT(all.skate_mm, 0.5);
 }
 
-TEST(Corpus, FlightPhasesAreBallistic) {
+TEST(Corpus, ClipsAreKinematicallyClean) { ExpectKinematicallyClean(Sample()); }
+TEST(Corpus, RealismTwoClipsAreKinematicallyClean) { ExpectKinematicallyClean(RealismTwoSample()); }
+
+void ExpectBallisticFlights(const std::vector<CorpusClip>& clips) {
   int flights = 0, run_flights = 0, jump_flights = 0;
-  for (const CorpusClip& clip : Sample()) {
+  for (const CorpusClip& clip : clips) {
     for (const corpus::Flight& flight : clip.flights) {
       ASSERT_GE(flight.landing - flight.takeoff, 2) << clip.id;
       ++flights;
@@ -124,6 +140,45 @@ TEST(Corpus, FlightPhasesAreBallistic) {
   EXPECT_GT(flights, 100);
   EXPECT_GT(run_flights, 10);
   EXPECT_GT(jump_flights, 10);
+}
+
+TEST(Corpus, FlightPhasesAreBallistic) { ExpectBallisticFlights(Sample()); }
+TEST(Corpus, RealismTwoFlightPhasesAreBallistic) { ExpectBallisticFlights(RealismTwoSample()); }
+
+TEST(Corpus, RealismTwoKeepsLowerLevelsAndVariesTheStance) {
+  // Level 2 draws its variation only above 1: a realism-1 clip is the default's, clip for clip.
+  CorpusOptions one;
+  one.realism = 1.0;
+  EXPECT_EQ(GenerateCorpusClip(11, 3, one).joints, Sample()[3].joints);
+  // Standing, the pelvis is ahead of the ankles by the posture's offset (in the facing direction).
+  corpus::StancePosture posture;
+  posture.pelvis_forward = 0.08;
+  const corpus::BodyShape body = corpus::BodyShape::FromScale(1.0);
+  for (double forward : {0.0, 0.08}) {
+    posture.pelvis_forward = forward;
+    corpus::ClipBuilder builder(body, 0.2, 1, posture);
+    builder.Idle(40);
+    const JointPositions j = builder.Finish().joints;
+    const double ahead = JointAt(j, 20, kPelvis).z() - 0.5 * (JointAt(j, 20, kLeftAnkle).z() + JointAt(j, 20, kRightAnkle).z());
+    EXPECT_NEAR(ahead, forward, 1e-9);
+  }
+  // Some straight gaits are cut mid-stride: they start moving (no "stops" in their captions), as
+  // no realism-1 gait does.
+  auto starts_moving = [](const CorpusClip& clip) {
+    return (JointAt(clip.joints, 1, kPelvis) - JointAt(clip.joints, 0, kPelvis)).norm() > 0.02;
+  };
+  int cut = 0;
+  for (const CorpusClip& clip : RealismTwoSample()) {
+    if (!starts_moving(clip) || clip.actions.size() != 1) continue;
+    if (clip.actions.front().family == Family::kSwim) continue;
+    ++cut;
+    for (const TaggedCaption& caption : clip.captions) EXPECT_EQ(CaptionText(caption).find("stop"), std::string::npos);
+  }
+  EXPECT_GT(cut, 5);
+  for (const CorpusClip& clip : Sample()) {
+    if (clip.actions.front().family == Family::kSwim) continue;
+    EXPECT_FALSE(starts_moving(clip)) << clip.id;
+  }
 }
 
 TEST(Corpus, FamiliesWordsAndFlags) {
