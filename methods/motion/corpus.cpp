@@ -221,6 +221,8 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     proportions.arm_carry_abduction = r * rng.Uniform(0.0, 0.15);
     mid_gait = rng.Chance(0.6 * r);
     for (double& roll : proportions.spine_roll) roll = r * rng.Uniform(-0.06, 0.06);
+    posture.weight_shift = r * rng.Uniform(0.005, 0.025) * clip.body_scale;
+    proportions.knee_out = r * rng.Uniform(-0.15, 0.3);
   }
   const corpus::BodyShape body = corpus::BodyShape::FromProportions(clip.body_scale, proportions);
   clip.body = body;

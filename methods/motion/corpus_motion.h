@@ -113,6 +113,9 @@ struct StancePosture {
   // rad, the hips and shoulders turned from the direction of travel while walking or running
   // (a crabbing gait; a capture rig's hip joints set asymmetrically reads the same).
   double travel_yaw = 0.0;
+  // m, amplitude of the slow drift of the pelvis over the feet while standing on both (a person
+  // shifting their weight); none where a foot is off the ground.
+  double weight_shift = 0.0;
 };
 
 class ClipBuilder {
@@ -161,6 +164,7 @@ class ClipBuilder {
   void SetDesiredHeight(int first, int last, double height);
   void BlendArms(int first, int last, int ramp, const ArmPose (&arms)[2]);
   void AddUpperBodySway(double liveliness);
+  void AddWeightShift();
   void AddFlight(int takeoff, int landing, int push, int absorb);
   double Envelope(int frame, int first, int last, int ramp) const;
   // Progress along a gait's path per frame (first..end): smoothstep speed ramps up to
