@@ -617,7 +617,8 @@ void AddMotionCommands(CLI::App& app) {
   make->add_option("--clips", corpus_args->clips, "number of clips")->capture_default_str();
   make->add_option("--seed", corpus_args->seed, "seed (same seed -> identical files)")->capture_default_str();
   make->add_option("--realism", corpus_args->realism,
-                   "how far bodies and motions vary from the clean defaults (0 = HumanML3D proportions, still poses)")
+                   "how far bodies and motions vary from the clean defaults (0 = HumanML3D proportions, still poses; "
+                   "above 1 also the stance, arm carriage and gaits cut mid-stride)")
       ->capture_default_str();
   make->add_option("--threads", corpus_args->threads, "generation threads (output does not depend on it)")
       ->capture_default_str();

@@ -209,8 +209,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   if (options.realism > 1.0) {  // drawn only above 1, so that realism <= 1 keeps its clips
     const double r = std::min(1.0, options.realism - 1.0);
     posture.pelvis_forward = r * rng.Uniform(-0.01, 0.12) * clip.body_scale;
-    posture.rest_extension = 0.975 + r * rng.Uniform(0.005, 0.02);
-    posture.max_extension = 0.99 + r * 0.006;
+    posture.rest_extension = 0.975 + r * rng.Uniform(0.005, 0.017);
     posture.gait_width = 1.0 - r * rng.Uniform(0.1, 0.5);
     posture.lean_scale = 1.0 + r * rng.Uniform(0.0, 1.5);
     posture.hip_lean = r * rng.Uniform(0.2, 0.6);
@@ -221,8 +220,6 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     proportions.arm_carry_abduction = r * rng.Uniform(0.0, 0.15);
     mid_gait = rng.Chance(0.6 * r);
     for (double& roll : proportions.spine_roll) roll = r * rng.Uniform(-0.06, 0.06);
-    posture.weight_shift = r * rng.Uniform(0.005, 0.025) * clip.body_scale;
-    proportions.knee_out = r * rng.Uniform(-0.15, 0.3);
   }
   const corpus::BodyShape body = corpus::BodyShape::FromProportions(clip.body_scale, proportions);
   clip.body = body;

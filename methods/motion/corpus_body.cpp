@@ -49,7 +49,6 @@ BodyShape BodyShape::FromProportions(double s, const BodyProportions& p) {
   b.arm_carry_flexion = p.arm_carry_flexion;
   b.arm_carry_bend = p.arm_carry_bend;
   b.arm_carry_abduction = p.arm_carry_abduction;
-  b.knee_out = p.knee_out;
   // Directions of the upright posture (unit vectors, blended with the defaults by rig_posture).
   auto blend = [&](Vector3d& bone, const Vector3d& upright) {
     const double length = bone.norm();
@@ -183,11 +182,8 @@ Eigen::Matrix<double, 1, 3 * kNumJoints> PoseToJoints(const BodyShape& body, con
     const Vector3d hip = pose.pelvis + pelvis_rotation * Mirror(body.hip_offset, side);
     const FootPose& foot = pose.foot[side];
     const Vector3d ankle_target = AnklePosition(pose, side);
-    const Vector3d outwards = (side == kLeft ? 1.0 : -1.0) * HeadingLeft(pose.heading);
-    Vector3d knee_pole = foot.knee_pole.norm() > 1e-9
-                             ? Vector3d(heading_rotation * foot.knee_pole)
-                             : Vector3d(HeadingForward(foot.yaw) + HeadingForward(pose.heading) +
-                                        2.0 * std::tan(body.knee_out) * outwards);
+    Vector3d knee_pole = foot.knee_pole.norm() > 1e-9 ? Vector3d(heading_rotation * foot.knee_pole)
+                                                       : Vector3d(HeadingForward(foot.yaw) + HeadingForward(pose.heading));
     Vector3d knee, ankle;
     if (!SolveTwoBone(hip, ankle_target, body.thigh, body.shin, knee_pole, &knee, &ankle) && diagnostics) {
       ++diagnostics->leg_targets_out_of_reach;

@@ -39,7 +39,6 @@ struct BodyProportions {
   // rad, spine1, spine2 and spine3 bones tilted sideways (about the forward axis): the small
   // left-right asymmetry of a real spine, or of a rig's spine joints placed off the midline.
   double spine_roll[3] = {0.0, 0.0, 0.0};
-  double knee_out = 0.0;  // rad, knees bending outwards (bow-legged) of the feet's direction, < 0 inwards
 };
 
 // Bone lengths and rest offsets, from HumanML3D's skeleton proportions (about 1.70 m tall at
@@ -60,7 +59,6 @@ struct BodyShape {
   double arm_carry_flexion = 0.0;    // rad, BodyProportions
   double arm_carry_bend = 0.0;       // fraction of the arm length, BodyProportions
   double arm_carry_abduction = 0.0;  // rad, BodyProportions
-  double knee_out = 0.0;             // rad, BodyProportions
 
   static BodyShape FromScale(double scale);
   // FromScale with the proportions' directions (the foot keeps its length, the ball of the foot

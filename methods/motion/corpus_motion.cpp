@@ -11,6 +11,7 @@ namespace rfb::motion::corpus {
 namespace {
 
 constexpr double kDt = kFrameTime;
+constexpr double kStanceExtension = 0.99;  // a planted leg never straightens beyond this (hip-ankle / leg)
 constexpr double kSwingExtension = 0.995;
 constexpr double kToeOut = 0.06;           // rad, feet turned slightly outwards
 
@@ -1653,45 +1654,6 @@ void ClipBuilder::AddUpperBodySway(double liveliness) {
   }
 }
 
-void ClipBuilder::AddWeightShift() {
-  // Weight 1 where both feet are planted for 5 frames either side, averaged over 4 frames either
-  // side: it is exactly 0 in any frame with a foot off the ground and in the frames next to one
-  // (flights stay ballistic).
-  constexpr int kRadius = 4;
-  const int n = num_frames();
-  auto both_planted = [&](int f) { return frames_[f].foot[kLeft].planted && frames_[f].foot[kRight].planted; };
-  std::vector<double> settled(static_cast<size_t>(n), 0.0), weight(static_cast<size_t>(n), 0.0);
-  for (int f = 0; f < n; ++f) {
-    bool all = true;
-    for (int k = std::max(0, f - kRadius - 1); k <= std::min(n - 1, f + kRadius + 1) && all; ++k) all = both_planted(k);
-    settled[f] = all ? 1.0 : 0.0;
-  }
-  for (int f = 0; f < n; ++f) {
-    double sum = 0.0;
-    for (int k = f - kRadius; k <= f + kRadius; ++k) sum += settled[std::clamp(k, 0, n - 1)];
-    weight[f] = sum / (2 * kRadius + 1);
-  }
-  // Slow drift of the pelvis over the feet, sideways and forwards (two sinusoids each, 0.1-0.6 Hz).
-  double amplitude[2][2], omega[2][2], phase[2][2];
-  for (int axis = 0; axis < 2; ++axis) {
-    for (int k = 0; k < 2; ++k) {
-      amplitude[axis][k] = posture_.weight_shift * (axis == 0 ? 1.0 : 0.5) * rng_.Uniform(0.3, 1.0);
-      omega[axis][k] = 2.0 * M_PI * rng_.Uniform(0.1, 0.6);
-      phase[axis][k] = rng_.Uniform(0.0, 2.0 * M_PI);
-    }
-  }
-  for (int f = 0; f < n; ++f) {
-    const double t = f * kDt;
-    double offset[2];
-    for (int axis = 0; axis < 2; ++axis) {
-      offset[axis] = amplitude[axis][0] * std::sin(omega[axis][0] * t + phase[axis][0]) +
-                     amplitude[axis][1] * std::sin(omega[axis][1] * t + phase[axis][1]);
-    }
-    PoseFrame& pose = frames_[f];
-    pose.pelvis += weight[f] * (offset[0] * HeadingLeft(pose.heading) + offset[1] * HeadingForward(pose.heading));
-  }
-}
-
 ClipResult ClipBuilder::Finish(double liveliness) {
   ClipResult result;
   const int n = num_frames();
@@ -1700,10 +1662,9 @@ ClipResult ClipBuilder::Finish(double liveliness) {
   if (posture_.pelvis_forward != 0.0) {
     for (PoseFrame& pose : frames_) pose.pelvis += posture_.pelvis_forward * HeadingForward(pose.heading);
   }
-  if (posture_.weight_shift > 0.0) AddWeightShift();
   for (int f = 0; f < n; ++f) {
     bool any = false;
-    limit[f] = ReachLimit(body_, frames_[f], posture_.max_extension, &any);
+    limit[f] = ReachLimit(body_, frames_[f], kStanceExtension, &any);
     constrained[f] = any;
     base[f] = any ? SoftMin(frames_[f].desired_height, limit[f] - 0.002, 0.01) : frames_[f].desired_height;
   }

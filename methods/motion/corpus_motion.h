@@ -104,7 +104,6 @@ struct ClipResult {
 struct StancePosture {
   double pelvis_forward = 0.0;    // m, pelvis ahead of the point between the feet, in every frame
   double rest_extension = 0.975;  // standing hip-ankle distance / leg length
-  double max_extension = 0.99;    // a planted leg never straightens beyond this (hip-ankle / leg)
   // Walking and running feet land closer to the line of travel than they stand: the steps'
   // distance from the path as a fraction of the standing half width (running takes this squared).
   double gait_width = 1.0;
@@ -113,9 +112,6 @@ struct StancePosture {
   // rad, the hips and shoulders turned from the direction of travel while walking or running
   // (a crabbing gait; a capture rig's hip joints set asymmetrically reads the same).
   double travel_yaw = 0.0;
-  // m, amplitude of the slow drift of the pelvis over the feet while standing on both (a person
-  // shifting their weight); none where a foot is off the ground.
-  double weight_shift = 0.0;
 };
 
 class ClipBuilder {
@@ -164,7 +160,6 @@ class ClipBuilder {
   void SetDesiredHeight(int first, int last, double height);
   void BlendArms(int first, int last, int ramp, const ArmPose (&arms)[2]);
   void AddUpperBodySway(double liveliness);
-  void AddWeightShift();
   void AddFlight(int takeoff, int landing, int push, int absorb);
   double Envelope(int frame, int first, int last, int ramp) const;
   // Progress along a gait's path per frame (first..end): smoothstep speed ramps up to
