@@ -165,7 +165,8 @@ bool CropToSteadyGait(corpus::ClipResult* result) {
   const int kept = last - first + 1;
   if (top <= 0.0 || kept < kMinFrames) return false;
   result->joints = JointPositions(joints.middleRows(first, kept));
-  std::erase_if(result->flights, [&](const corpus::Flight& f) { return f.takeoff - f.push < first || f.landing + f.absorb > last; });
+  std::erase_if(result->flights,
+                [&](const corpus::Flight& f) { return f.takeoff - f.push < first || f.landing + f.absorb > last; });
   for (corpus::Flight& flight : result->flights) {
     flight.takeoff -= first;
     flight.landing -= first;
@@ -205,7 +206,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     proportions.rig_posture = std::min(1.0, r * rng.Uniform(0.0, 1.0));
   }
   corpus::StancePosture posture;
-  bool mid_gait = false;  // a straight gait clip cut to its steady part (CropToSteadyGait)
+  bool mid_gait = false;        // a straight gait clip cut to its steady part (CropToSteadyGait)
   if (options.realism > 1.0) {  // drawn only above 1, so that realism <= 1 keeps its clips
     const double r = std::min(1.0, options.realism - 1.0);
     posture.pelvis_forward = r * rng.Uniform(-0.01, 0.12) * clip.body_scale;
@@ -243,7 +244,8 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   const int gap = rng.Int(0, 4);
   if (clip.actions.front().family == Family::kSwim) lead_in = lead_out = 0;  // starts in the stroke
   const std::uint64_t motion_seed = rng.Next();
-  corpus::ClipResult result = Build(body, stance_width, posture, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
+  corpus::ClipResult result =
+      Build(body, stance_width, posture, motion_seed, clip.actions, lead_in, lead_out, gap, liveliness);
   // Too long for 10 s: fewer steps and repetitions (then fewer actions) until it fits.
   for (int attempt = 0; result.joints.rows() > kMaxFrames && attempt < 12; ++attempt) {
     bool shrunk = false;

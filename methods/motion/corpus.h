@@ -34,13 +34,12 @@ struct CorpusOptions {
   double flagged_fraction = 0.10;  // non-grounded or object-interaction clips
   // How far bodies and motions stray from the clean defaults, as captured people do (0 = every
   // clip on HumanML3D's proportions, perfectly still between movements). Per clip, times this:
-  // hips U(15, 51) degrees below the horizontal (51 = HumanML3D's), foot pitch U(22, 57) degrees, hanging arms U(5, 20) degrees out, and
-  // rig posture (corpus_body.h) U(0, 1), ClipBuilder::Finish's upper-body sway at U(0.5, 1.5).
-  // From 1 to 2 those stay at their realism-1 ranges and, times (realism - 1), each clip also
-  // gets its own stance (corpus_motion.h StancePosture: pelvis U(-1, 12) cm ahead of the feet,
-  // standing leg extension 0.975 + U(0.005, 0.017), steps U(50, 90)% of the standing half
-  // width, stance 0-35% wider, trunk lean x U(1, 2.5), a U(20, 60)% share of it at the hips,
-  // travel yaw U(-0.15, 0.15) rad), arm carriage and spine (corpus_body.h BodyProportions: hands
+  // hips U(15, 51) degrees below the horizontal (51 = HumanML3D's), foot pitch U(22, 57) degrees, hanging arms U(5, 20)
+  // degrees out, and rig posture (corpus_body.h) U(0, 1), ClipBuilder::Finish's upper-body sway at U(0.5, 1.5). From 1
+  // to 2 those stay at their realism-1 ranges and, times (realism - 1), each clip also gets its own stance
+  // (corpus_motion.h StancePosture: pelvis U(-1, 12) cm ahead of the feet, standing leg extension 0.975 + U(0.005,
+  // 0.017), steps U(50, 90)% of the standing half width, stance 0-35% wider, trunk lean x U(1, 2.5), a U(20, 60)% share
+  // of it at the hips, travel yaw U(-0.15, 0.15) rad), arm carriage and spine (corpus_body.h BodyProportions: hands
   // U(0, 0.25) rad forward, reach U(0, 12)% shorter, U(0, 0.15) rad out in gaits, spine bones
   // rolled U(-0.06, 0.06) rad), and 60% of the straight gaits are cut to their steady part. Up to
   // 1 a clip is the same as before level 2 existed.

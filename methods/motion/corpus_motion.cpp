@@ -185,8 +185,7 @@ struct ClipBuilder::Path {
 
 // --- Builder basics -------------------------------------------------------------------------
 
-ClipBuilder::ClipBuilder(const BodyShape& body, double stance_width_m, std::uint64_t seed,
-                         const StancePosture& posture)
+ClipBuilder::ClipBuilder(const BodyShape& body, double stance_width_m, std::uint64_t seed, const StancePosture& posture)
     : body_(body), half_width_(0.5 * stance_width_m), rng_(seed), posture_(posture) {
   foot_position_[kLeft] = Vector3d(half_width_, body_.ankle_height, 0.0);
   foot_position_[kRight] = Vector3d(-half_width_, body_.ankle_height, 0.0);
@@ -195,8 +194,8 @@ ClipBuilder::ClipBuilder(const BodyShape& body, double stance_width_m, std::uint
   const double lateral = half_width_ - body_.hip_offset.x();
   const double reach = posture_.rest_extension * body_.LegLength();
   const double forward = posture_.pelvis_forward;
-  rest_height_ = body_.ankle_height + std::sqrt(reach * reach - lateral * lateral - forward * forward) -
-                 body_.hip_offset.y();
+  rest_height_ =
+      body_.ankle_height + std::sqrt(reach * reach - lateral * lateral - forward * forward) - body_.hip_offset.y();
 }
 
 Vector3d ClipBuilder::RestPelvis() const {
@@ -558,7 +557,8 @@ void ClipBuilder::Locomote(const ActionSpec& spec) {
     step.side = i % 2 == 0 ? lead : Other(lead);
     const int swing = i < 2 ? period - double_support : 2 * period - stance[static_cast<size_t>(i - 2)];
     step.liftoff = step.touchdown - swing;
-    step.lateral = SideSign(step.side) * half_width_ * (walk ? posture_.gait_width : posture_.gait_width * posture_.gait_width);
+    step.lateral =
+        SideSign(step.side) * half_width_ * (walk ? posture_.gait_width : posture_.gait_width * posture_.gait_width);
     step.lift = lift;
   }
   const int end = last_touchdown + 4;
@@ -572,8 +572,8 @@ void ClipBuilder::Locomote(const ActionSpec& spec) {
   path.direction = (spec.direction == Direction::kBackward ? -1.0 : 1.0) * HeadingForward(heading_);
   path.length = speed * kDt * profile.distance_frames;
 
-  const double lean = (walk ? 0.04 : (jog ? 0.10 : 0.16)) * posture_.lean_scale *
-                      (spec.direction == Direction::kBackward ? -0.6 : 1.0);
+  const double lean =
+      (walk ? 0.04 : (jog ? 0.10 : 0.16)) * posture_.lean_scale * (spec.direction == Direction::kBackward ? -0.6 : 1.0);
   const double extension = walk ? 0.97 : (jog ? 0.95 : 0.94);
   const double desired = rest_height_ - (0.975 - extension) * body_.LegLength();
   const double arm_swing = walk ? 0.35 : (jog ? 0.6 : 0.8);

@@ -107,8 +107,8 @@ struct StancePosture {
   // Walking and running feet land closer to the line of travel than they stand: the steps'
   // distance from the path as a fraction of the standing half width (running takes this squared).
   double gait_width = 1.0;
-  double lean_scale = 1.0;        // times the forward trunk lean of walking, jogging and running
-  double hip_lean = 0.0;          // the pelvis pitched forward by this fraction of that lean as well
+  double lean_scale = 1.0;  // times the forward trunk lean of walking, jogging and running
+  double hip_lean = 0.0;    // the pelvis pitched forward by this fraction of that lean as well
   // rad, the hips and shoulders turned from the direction of travel while walking or running
   // (a crabbing gait; a capture rig's hip joints set asymmetrically reads the same).
   double travel_yaw = 0.0;

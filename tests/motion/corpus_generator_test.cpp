@@ -159,7 +159,8 @@ TEST(Corpus, RealismTwoKeepsLowerLevelsAndVariesTheStance) {
     corpus::ClipBuilder builder(body, 0.2, 1, posture);
     builder.Idle(40);
     const JointPositions j = builder.Finish().joints;
-    const double ahead = JointAt(j, 20, kPelvis).z() - 0.5 * (JointAt(j, 20, kLeftAnkle).z() + JointAt(j, 20, kRightAnkle).z());
+    const double ahead =
+        JointAt(j, 20, kPelvis).z() - 0.5 * (JointAt(j, 20, kLeftAnkle).z() + JointAt(j, 20, kRightAnkle).z());
     EXPECT_NEAR(ahead, forward, 1e-9);
   }
   // Some straight gaits are cut mid-stride: they start moving (no "stops" in their captions), as
