@@ -268,6 +268,11 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
 
   PpoSummary summary;
   training::Position position;
+  auto read = [](torch::serialize::InputArchive& archive, const char* name) {
+    torch::Tensor v;
+    archive.read(name, v);
+    return v;
+  };
   // The networks and observation statistics of a state (this run's, or another's for a warm start).
   auto load_networks = [&](torch::serialize::InputArchive& archive) {
     torch::serialize::InputArchive actor_archive, critic_archive;
@@ -275,19 +280,12 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     archive.read("critic", critic_archive);
     actor->load(actor_archive);
     critic->load(critic_archive);
-    torch::Tensor t;
-    archive.read("log_std", t);
-    log_std.data().copy_(t);
-    auto read = [&](const char* name) {
-      torch::Tensor v;
-      archive.read(name, v);
-      return v;
-    };
-    policy_norm.mean = ToVec(read("policy_mean"));
-    policy_norm.var = ToVec(read("policy_var"));
-    critic_norm.mean = ToVec(read("critic_mean"));
-    critic_norm.var = ToVec(read("critic_var"));
-    const VecX scalars = ToVec(read("scalars"));
+    log_std.data().copy_(read(archive, "log_std"));
+    policy_norm.mean = ToVec(read(archive, "policy_mean"));
+    policy_norm.var = ToVec(read(archive, "policy_var"));
+    critic_norm.mean = ToVec(read(archive, "critic_mean"));
+    critic_norm.var = ToVec(read(archive, "critic_var"));
+    const VecX scalars = ToVec(read(archive, "scalars"));
     policy_norm.count = scalars[0];
     critic_norm.count = scalars[1];
     return scalars[2];  // the learning rate
@@ -301,15 +299,10 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
       torch::serialize::InputArchive optimizer_archive;
       archive.read("optimizer", optimizer_archive);
       optimizer.load(optimizer_archive);
-      auto read = [&](const char* name) {
-        torch::Tensor v;
-        archive.read(name, v);
-        return v;
-      };
-      env.RestoreState(FromBytes(read("env")));
-      step.policy_observation = ToMatrix(read("policy_obs"));
-      step.critic_observation = ToMatrix(read("critic_obs"));
-      for (const auto& j : nlohmann::json::parse(FromBytes(read("log")))) log.push_back(IterationFromJson(j));
+      env.RestoreState(FromBytes(read(archive, "env")));
+      step.policy_observation = ToMatrix(read(archive, "policy_obs"));
+      step.critic_observation = ToMatrix(read(archive, "critic_obs"));
+      for (const auto& j : nlohmann::json::parse(FromBytes(read(archive, "log")))) log.push_back(IterationFromJson(j));
       position = saved->position;
       summary.resumed_from = position.epoch;
     }

@@ -238,8 +238,7 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
     std::string environment;
     top.String("environment", &environment);
     for (const std::string& other : other_tables) top.Get(other);
-    std::map<std::string, std::string> where;
-    std::vector<RewardTermConfig> added = ReadRewardTerms(top, path, &where);
+    std::vector<RewardTermConfig> added = ReadRewardTerms(top, path, nullptr);  // each term keeps its own file:line
     std::vector<std::string> known = other_tables;
     known.push_back("environment");
     known.push_back("reward");
@@ -255,7 +254,6 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
           throw InputError(term.where + ": reward '" + term.term + "' is already a term of the environment " + c.file);
       c.rewards.push_back(std::move(term));
     }
-    for (const auto& [key, line] : where) c.where.emplace(key, line);
     return c;
   }
   if (!environment_file.empty()) return LoadTrackingEnvConfig(environment_file);
