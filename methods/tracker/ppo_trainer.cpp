@@ -335,20 +335,25 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
   };
   set_learning_rate(learning_rate);
 
-  auto save = [&](const training::Position& at) {
-    torch::serialize::OutputArchive archive, actor_archive, critic_archive, optimizer_archive;
+  // What load_networks reads: the networks and the observation statistics.
+  auto write_networks = [&](torch::serialize::OutputArchive& archive) {
+    torch::serialize::OutputArchive actor_archive, critic_archive;
     actor->save(actor_archive);
     critic->save(critic_archive);
-    optimizer.save(optimizer_archive);
     archive.write("actor", actor_archive);
     archive.write("critic", critic_archive);
-    archive.write("optimizer", optimizer_archive);
     archive.write("log_std", log_std.detach());
     archive.write("policy_mean", ToTensor(policy_norm.mean));
     archive.write("policy_var", ToTensor(policy_norm.var));
     archive.write("critic_mean", ToTensor(critic_norm.mean));
     archive.write("critic_var", ToTensor(critic_norm.var));
     archive.write("scalars", ToTensor((VecX(3) << policy_norm.count, critic_norm.count, learning_rate).finished()));
+  };
+  auto save = [&](const training::Position& at) {
+    torch::serialize::OutputArchive archive, optimizer_archive;
+    write_networks(archive);
+    optimizer.save(optimizer_archive);
+    archive.write("optimizer", optimizer_archive);
     archive.write("env", Bytes(env.SaveState()));
     archive.write("policy_obs", torch::from_blob(step.policy_observation.data(), {N, P}, torch::kFloat64).clone());
     archive.write("critic_obs", torch::from_blob(step.critic_observation.data(), {N, C}, torch::kFloat64).clone());
@@ -358,6 +363,13 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     std::ostringstream bytes;
     archive.save_to(bytes);
     training::SaveState(state_path, key, at, bytes.str());
+    // The warm-start file: a third of the state's size (no optimizer moments, environment or
+    // log), small enough to commit with a snapshot; --init-from reads it like a state.
+    torch::serialize::OutputArchive networks;
+    write_networks(networks);
+    std::ostringstream network_bytes;
+    networks.save_to(network_bytes);
+    training::SaveState((fs::path(options.run_dir) / "networks.bin").string(), key, at, network_bytes.str());
 
     // The deployable actor: normaliser + MLP as one TorchScript module.
     TorchScriptModuleSpec spec;

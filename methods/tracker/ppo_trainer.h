@@ -10,9 +10,11 @@
 //                       Adam moments, normalisers, learning rate, the environment's state and
 //                       its last observations; written every `save_every` iterations and on stop,
 //                       so the same command resumes bit-identically (1 torch thread)
+//   networks.bin        the warm-start file written with every state: the actor, critic and
+//                       normalisers only (what --init-from needs; small enough to commit)
 //   policy.pt           the actor with its observation normaliser as one TorchScript module
 //                       (observation -> action), written with every state
-//   policy.toml         how to run it: the environment config, the action frame and scale
+//   deploy.toml         how to run it (rfb track train writes it): the environment, the policy
 //   training_log.csv    one row per iteration (see PpoIteration); training_summary.json the last one
 //   training_curves.svg return, episode length, success, each reward term, std, rates
 #pragma once
@@ -80,7 +82,7 @@ struct PpoRunOptions {
   std::string run_dir;
   std::uint64_t seed = 0;
   bool resume = true;                  // continue from run_dir/state.bin when present
-  std::string init_from;               // a fresh run starts from this other run's state.bin (weights, observation statistics)
+  std::string init_from;               // a fresh run starts from this other run's state.bin or networks.bin (weights, observation statistics)
   std::atomic<bool>* stop = nullptr;   // checked before every iteration
   std::function<void(const PpoIteration&, int iterations, double eta_seconds)> progress;
 };

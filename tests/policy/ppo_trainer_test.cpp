@@ -120,6 +120,12 @@ TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   ASSERT_EQ(warm.log.size(), 1u);  // a fresh log: the source's iterations are not this run's
   const sim::VecX source = Act(dir + "/source/policy.pt", 160);
   EXPECT_LT((Act(dir + "/warm/policy.pt", 160) - source).norm(), 0.5 * (Act(dir + "/fresh/policy.pt", 160) - source).norm());
+  // The small warm-start file holds all a warm start reads: the same first iteration.
+  ASSERT_TRUE(fs::exists(dir + "/source/networks.bin"));
+  EXPECT_LT(fs::file_size(dir + "/source/networks.bin"), fs::file_size(dir + "/source/state.bin"));
+  const PpoSummary warm_small = Train(config, dir + "/warm_small", 1, nullptr, nullptr, dir + "/source/networks.bin");
+  EXPECT_EQ(Act(dir + "/warm_small/policy.pt", 160), Act(dir + "/warm/policy.pt", 160));
+  EXPECT_EQ(warm_small.log.back().value_loss, warm.log.back().value_loss);
 
   // Networks of other sizes are refused, naming the state.
   std::string text;

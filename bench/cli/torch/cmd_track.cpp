@@ -63,7 +63,11 @@ void RunTrain(const TrainArgs& args) {
   options.seed = args.seed;
   options.resume = !args.no_resume;
   if (!args.init_from.empty()) {
-    options.init_from = fs::is_directory(args.init_from) ? (fs::path(args.init_from) / "state.bin").string() : args.init_from;
+    options.init_from = args.init_from;
+    if (fs::is_directory(args.init_from)) {  // a run folder: its full state, or its warm-start file
+      const fs::path state = fs::path(args.init_from) / "state.bin";
+      options.init_from = (fs::exists(state) ? state : fs::path(args.init_from) / "networks.bin").string();
+    }
     if (!fs::is_regular_file(options.init_from)) throw InputError("--init-from: no training state '" + options.init_from + "'");
   }
   options.stop = signals.stop();
@@ -163,7 +167,7 @@ void AddTrackCommands(CLI::App& app) {
   t->add_option("--environment", train.environment, "the environment file, instead of the config's (its added [[reward]] terms still apply)");
   t->add_flag("--no-resume", train.no_resume, "ignore an existing state in the run folder");
   t->add_option("--init-from", train.init_from,
-                "a fresh run starts from another run's networks and observation statistics (its folder or state.bin)");
+                "a fresh run starts from another run's networks and observation statistics (its folder, state.bin or networks.bin)");
   t->callback([] { RunTrain(train); });
 
   static EvalArgs eval;
