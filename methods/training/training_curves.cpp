@@ -76,21 +76,47 @@ void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, c
         << "</text>\n";
     svg << "<text x=\"" << margin_l + pw / 2 << "\" y=\"" << margin_t + ph + 28 << "\" font-size=\"10\" text-anchor=\"middle\">"
         << Escape(x_label) << "</text>\n";
-    std::string points;
-    double last = NAN;
-    for (size_t i = 0; i < x.size(); ++i) {
-      const double v = s.values[i];
-      if (!std::isfinite(v)) {
-        if (!points.empty()) svg << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"" << points << "\"/>\n";
+    // A long noisy series (PPO's per-iteration numbers) reads better as its running mean over
+    // the raw values drawn faintly behind it.
+    const int window = x.size() > 200 ? static_cast<int>(x.size() / 50) : 1;
+    auto draw = [&](const std::vector<double>& values, const char* colour, double stroke_width) {
+      std::string points;
+      auto flush = [&] {
+        if (!points.empty())
+          svg << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"" << stroke_width << "\" points=\"" << points
+              << "\"/>\n";
         points.clear();
-        continue;
+      };
+      for (size_t i = 0; i < x.size(); ++i) {
+        const double v = values[i];
+        if (!std::isfinite(v)) {
+          flush();
+          continue;
+        }
+        const double px = margin_l + pw * (x[i] - x_min) / (x_max - x_min);
+        const double py = margin_t + ph * (1.0 - (v - lo) / (hi - lo));
+        points += Number(px) + "," + Number(py) + " ";
       }
-      last = v;
-      const double px = margin_l + pw * (x[i] - x_min) / (x_max - x_min);
-      const double py = margin_t + ph * (1.0 - (v - lo) / (hi - lo));
-      points += Number(px) + "," + Number(py) + " ";
+      flush();
+    };
+    if (window > 1) {
+      std::vector<double> mean(s.values.size(), NAN);
+      double sum = 0.0;
+      int count = 0;
+      for (size_t i = 0; i < s.values.size(); ++i) {
+        if (std::isfinite(s.values[i])) sum += s.values[i], ++count;
+        if (i >= static_cast<size_t>(window) && std::isfinite(s.values[i - window])) sum -= s.values[i - window], --count;
+        if (count > 0) mean[i] = sum / count;
+      }
+      draw(s.values, "#c6dbef", 1.0);
+      draw(mean, "#1f77b4", 1.8);
+      svg << "<text x=\"" << margin_l + 2 << "\" y=\"32\" font-size=\"10\" fill=\"#555\">mean of " << window << "</text>\n";
+    } else {
+      draw(s.values, "#1f77b4", 1.5);
     }
-    if (!points.empty()) svg << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"" << points << "\"/>\n";
+    double last = NAN;
+    for (double v : s.values)
+      if (std::isfinite(v)) last = v;
     if (std::isfinite(last))
       svg << "<text x=\"" << margin_l + pw << "\" y=\"32\" font-size=\"11\" text-anchor=\"end\" fill=\"#1f77b4\">last " << Number(last)
           << "</text>\n";

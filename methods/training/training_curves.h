@@ -1,6 +1,7 @@
 // Training curves as one SVG picture: a grid of small line charts, one per named series over a
 // shared x axis (iterations or epochs), each with its own y range, min/max labels and the last
-// value. Plain text output, no plotting library; opened in any browser.
+// value; over 200 points, the running mean over a fiftieth of them drawn over the faint raw
+// values. Plain text output, no plotting library; opened in any browser.
 #pragma once
 
 #include <string>
