@@ -87,16 +87,36 @@ void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, c
               << "\"/>\n";
         points.clear();
       };
+      // Thousands of points on a panel a few hundred pixels wide: one pixel column keeps only
+      // its lowest and highest point (the same picture, a fraction of the file).
+      int column = -1;
+      double column_x = 0.0, low = 0.0, high = 0.0;
+      auto emit_column = [&] {
+        if (column < 0) return;
+        points += Number(column_x) + "," + Number(low) + " ";
+        if (high != low) points += Number(column_x) + "," + Number(high) + " ";
+        column = -1;
+      };
       for (size_t i = 0; i < x.size(); ++i) {
         const double v = values[i];
         if (!std::isfinite(v)) {
+          emit_column();
           flush();
           continue;
         }
         const double px = margin_l + pw * (x[i] - x_min) / (x_max - x_min);
         const double py = margin_t + ph * (1.0 - (v - lo) / (hi - lo));
-        points += Number(px) + "," + Number(py) + " ";
+        if (static_cast<int>(px) != column) {
+          emit_column();
+          column = static_cast<int>(px);
+          column_x = px;
+          low = high = py;
+        } else {
+          low = std::min(low, py);
+          high = std::max(high, py);
+        }
       }
+      emit_column();
       flush();
     };
     if (window > 1) {
