@@ -148,10 +148,22 @@ TEST(RunProfile, BadProfilesNameTheLineAndWhatWasExpected) {
   EXPECT_EQ(ProfileError("name = \"x\"\n[[stage]]\nname = \"a\"\ncommand = [\"m\", \"--out\", \"{out}\"]\n"), "");
 }
 
-TEST(RunProfile, TheQuickProfileLoadsAndTheCliRefusesABadOne) {
+TEST(RunProfile, TheCommittedProfilesLoadAndTheCliRefusesABadOne) {
   const Profile quick = LoadProfile(test::SourcePath("data/profiles/quick.toml"));
   EXPECT_EQ(quick.name, "quick");
   EXPECT_GE(quick.stages.size(), 5u);
+  // Every committed profile parses and names only project files that exist (the full profiles
+  // are not run by ctest).
+  int profiles = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::SourcePath("data/profiles"))) {
+    if (entry.path().extension() != ".toml") continue;
+    ++profiles;
+    const Profile profile = LoadProfile(entry.path().string());
+    for (const ProfileStage& stage : profile.stages)
+      for (const std::string& file : stage.project_files)
+        EXPECT_TRUE(std::filesystem::is_regular_file(test::SourcePath(file))) << entry.path() << ": " << stage.name << ": " << file;
+  }
+  EXPECT_GE(profiles, 2);
   const std::string dir = test::TempDir();
   const std::string bad = WriteProfile(dir, "name = \"x\"\n[[stage]]\nname = \"a\"\n");
   const test::CliResult result = test::RunCli("run " + bad + " --out " + dir + "/run");
