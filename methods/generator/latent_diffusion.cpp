@@ -567,6 +567,9 @@ DiffusionTrainSummary MotionGenerator::Train(const motion::Dataset& dataset, con
   Header header;
   header.vae_bytes = ReadFileToString(vae_checkpoint);
   const MotionVae vae = MotionVae::FromCheckpointBytes(header.vae_bytes, vae_checkpoint);
+  if (vae.config().global()) {
+    ThrowInputError(vae_checkpoint, 0, "a global-latent VAE: the generator's sampler and decoding work on the temporal latent only");
+  }
   DiffusionTrainSummary summary;
   const TrainingSet set = BuildTrainingSet(dataset, split->second, vae, vectors);
   summary.latent_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();

@@ -109,54 +109,72 @@ torch::Tensor Subsample(const torch::Tensor& valid, int factor) {
 struct VaeNetImpl : torch::nn::Module {
   VaeNetImpl(int dim, const VaeConfig& c)
       : d(c.model_dim),
+        tokens(c.global_tokens),
         embed(dim, c.model_dim),
         encoder(c),
-        down1(Down(c.model_dim)),
-        down2(Down(c.model_dim)),
         to_distribution(c.model_dim, 2 * c.latent_dim),
         from_latent(c.latent_dim, c.model_dim),
-        up1(Up(c.model_dim)),
-        up2(Up(c.model_dim)),
         decoder(c),
         to_features(c.model_dim, dim) {
     register_module("embed", embed);
     register_module("encoder", encoder);
-    register_module("down1", down1);
-    register_module("down2", down2);
+    if (tokens > 0) {
+      distribution_tokens = register_parameter("distribution_tokens", 0.02 * torch::randn({tokens, c.model_dim}));
+    } else {
+      down1 = register_module("down1", Down(c.model_dim));
+      down2 = register_module("down2", Down(c.model_dim));
+      up1 = register_module("up1", Up(c.model_dim));
+      up2 = register_module("up2", Up(c.model_dim));
+    }
     register_module("to_distribution", to_distribution);
     register_module("from_latent", from_latent);
-    register_module("up1", up1);
-    register_module("up2", up2);
     register_module("decoder", decoder);
     register_module("to_features", to_features);
   }
   // x: (B, T, dim) normalised; valid: (B, T) float, 1 on frames of the clip, each clip's length a
-  // multiple of 4. Padded frames are zeroed before each convolution, so that a clip's end sees
-  // the same zeros as the convolution's own padding when it is encoded alone.
+  // multiple of 4. Temporal: padded frames are zeroed before each convolution, so that a clip's
+  // end sees the same zeros as the convolution's own padding when it is encoded alone.
+  // Returns mean, log-variance: (B, T/4, latent), or (B, N, latent) for the global latent.
   std::pair<torch::Tensor, torch::Tensor> Encode(const torch::Tensor& x, const torch::Tensor& valid) {
-    const std::int64_t t = x.size(1);
+    const std::int64_t b = x.size(0), t = x.size(1);
     torch::Tensor h = embed(x) + Positions(t, d).unsqueeze(0);
-    h = encoder(h.transpose(0, 1), valid.lt(0.5)).transpose(0, 1);                    // (B, T, d)
-    h = (h * valid.unsqueeze(2)).transpose(1, 2);                                         // (B, d, T)
-    h = torch::gelu(down1(h)) * Subsample(valid, 2).unsqueeze(1);                          // (B, d, T/2)
-    h = down2(h).transpose(1, 2);                                                          // (B, T/4, d)
+    if (tokens > 0) {
+      h = torch::cat({distribution_tokens.unsqueeze(0).expand({b, tokens, d}), h}, 1);
+      const torch::Tensor padding = torch::cat({torch::zeros({b, tokens}, torch::kBool), valid.lt(0.5)}, 1);
+      h = encoder(h.transpose(0, 1), padding).narrow(0, 0, tokens).transpose(0, 1);  // (B, N, d)
+    } else {
+      h = encoder(h.transpose(0, 1), valid.lt(0.5)).transpose(0, 1);  // (B, T, d)
+      h = (h * valid.unsqueeze(2)).transpose(1, 2);                      // (B, d, T)
+      h = torch::gelu(down1(h)) * Subsample(valid, 2).unsqueeze(1);      // (B, d, T/2)
+      h = down2(h).transpose(1, 2);                                      // (B, T/4, d)
+    }
     const auto parts = to_distribution(h).chunk(2, -1);
-    return {parts[0], parts[1]};  // mean, log-variance: (B, T/4, latent)
+    return {parts[0], parts[1]};
   }
+  // z: (B, T/4, latent) (global: (B, N, latent)); valid: (B, T) float.
   torch::Tensor Decode(const torch::Tensor& z, const torch::Tensor& valid) {
-    const std::int64_t t = z.size(1) * kFramesPerLatent;
-    torch::Tensor h = (from_latent(z) * Subsample(valid, 4).unsqueeze(2)).transpose(1, 2);  // (B, d, T/4)
-    h = torch::gelu(up1(h)) * Subsample(valid, 2).unsqueeze(1);                              // (B, d, T/2)
-    h = up2(h).transpose(1, 2) + Positions(t, d).unsqueeze(0);                              // (B, T, d)
-    h = decoder(h.transpose(0, 1), valid.lt(0.5)).transpose(0, 1);
+    const std::int64_t b = valid.size(0), t = valid.size(1);
+    torch::Tensor h;
+    if (tokens > 0) {
+      h = torch::cat({from_latent(z), Positions(t, d).unsqueeze(0).expand({b, t, d})}, 1);
+      const torch::Tensor padding = torch::cat({torch::zeros({b, tokens}, torch::kBool), valid.lt(0.5)}, 1);
+      h = decoder(h.transpose(0, 1), padding).narrow(0, tokens, t).transpose(0, 1);  // (B, T, d)
+    } else {
+      h = (from_latent(z) * Subsample(valid, 4).unsqueeze(2)).transpose(1, 2);  // (B, d, T/4)
+      h = torch::gelu(up1(h)) * Subsample(valid, 2).unsqueeze(1);                 // (B, d, T/2)
+      h = up2(h).transpose(1, 2) + Positions(t, d).unsqueeze(0);                 // (B, T, d)
+      h = decoder(h.transpose(0, 1), valid.lt(0.5)).transpose(0, 1);
+    }
     return to_features(h);
   }
   int d;
+  std::int64_t tokens;  // 0 = temporal latent
   torch::nn::Linear embed;
   SkipStack encoder;
-  torch::nn::Conv1d down1, down2;
+  torch::Tensor distribution_tokens;                       // (N, d), global latent only
+  torch::nn::Conv1d down1{nullptr}, down2{nullptr};        // temporal latent only
   torch::nn::Linear to_distribution, from_latent;
-  torch::nn::ConvTranspose1d up1, up2;
+  torch::nn::ConvTranspose1d up1{nullptr}, up2{nullptr};  // temporal latent only
   SkipStack decoder;
   torch::nn::Linear to_features;
 };
@@ -177,6 +195,8 @@ void WriteHeader(torch::serialize::OutputArchive& archive, const Header& h) {
   const VaeConfig& c = h.config;
   archive.write("config", torch::tensor(std::vector<std::int64_t>{c.model_dim, c.layers, c.heads, c.ff_dim, c.latent_dim, h.feature_dim, h.window}));
   archive.write("dropout", torch::tensor(std::vector<double>{c.dropout}, torch::kDouble));
+  // Written only for a global latent: the files of temporal VAEs stay as they were.
+  if (c.global()) archive.write("global_tokens", torch::tensor(std::vector<std::int64_t>{c.global_tokens}));
   archive.write("mean", FromEigen(h.mean));
   archive.write("std", FromEigen(h.std));
 }
@@ -199,6 +219,8 @@ Header ReadHeader(torch::serialize::InputArchive& archive, const std::string& pa
               dropout.item<double>()};
   h.feature_dim = static_cast<int>(c[5]);
   h.window = static_cast<int>(c[6]);
+  torch::Tensor global_tokens;
+  if (archive.try_read("global_tokens", global_tokens)) h.config.global_tokens = static_cast<int>(global_tokens.item<std::int64_t>());
   h.mean = VectorFromTensor(mean);
   h.std = VectorFromTensor(std);
   return h;
@@ -228,8 +250,10 @@ struct Batch {
 }  // namespace
 
 std::string VaeConfig::Text() const {
+  const std::string latent = global() ? std::to_string(global_tokens) + " x " + std::to_string(latent_dim) + " per clip (global)"
+                                      : std::to_string(latent_dim) + " per " + std::to_string(kFramesPerLatent) + " frames";
   return "d " + std::to_string(model_dim) + ", " + std::to_string(layers) + " layers, " + std::to_string(heads) + " heads, ff " +
-         std::to_string(ff_dim) + ", latent " + std::to_string(latent_dim) + " per " + std::to_string(kFramesPerLatent) + " frames";
+         std::to_string(ff_dim) + ", latent " + latent;
 }
 
 motion::JointPositions RecoverJointsWithTorch(const motion::Features& features) {
@@ -304,6 +328,7 @@ Eigen::MatrixXd MotionVae::Encode(const motion::Features& features) const {
   for (const Window& w : cover) windows.push_back(x.narrow(0, w.start, std::min(frames, impl_->header.window)));
   const torch::Tensor batch = torch::stack(windows);
   const torch::Tensor mean = impl_->net->Encode(batch, torch::ones({batch.size(0), batch.size(1)})).first;
+  if (impl_->header.config.global()) return MatrixFromTensor(mean.reshape({-1, mean.size(2)}));  // N rows per window
   std::vector<torch::Tensor> kept;
   for (size_t i = 0; i < cover.size(); ++i) {
     kept.push_back(mean[static_cast<std::int64_t>(i)].narrow(0, cover[i].keep_from / kFramesPerLatent, cover[i].rows / kFramesPerLatent));
@@ -311,23 +336,45 @@ Eigen::MatrixXd MotionVae::Encode(const motion::Features& features) const {
   return MatrixFromTensor(torch::cat(kept, 0));
 }
 
-motion::Features MotionVae::Decode(const Eigen::MatrixXd& latents) const {
-  if (latents.cols() != impl_->header.config.latent_dim || latents.rows() < 1) {
-    ThrowInputError("latents", 0, "expected n >= 1 rows of " + std::to_string(impl_->header.config.latent_dim) + " columns, got " +
+motion::Features MotionVae::Decode(const Eigen::MatrixXd& latents, int frames) const {
+  const VaeConfig& config = impl_->header.config;
+  if (latents.cols() != config.latent_dim || latents.rows() < 1) {
+    ThrowInputError("latents", 0, "expected n >= 1 rows of " + std::to_string(config.latent_dim) + " columns, got " +
                                       std::to_string(latents.rows()) + " x " + std::to_string(latents.cols()));
   }
   torch::NoGradGuard no_grad;
-  const int units = static_cast<int>(latents.rows()), window = impl_->header.window / kFramesPerLatent;
   const torch::Tensor z = RowsToTensor(Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>(latents));
-  const std::vector<Window> cover = Cover(units, window);
-  std::vector<torch::Tensor> windows;
-  for (const Window& w : cover) windows.push_back(z.narrow(0, w.start, std::min(units, window)));
-  const torch::Tensor batch = torch::stack(windows);
-  const torch::Tensor decoded = impl_->net->Decode(batch, torch::ones({batch.size(0), batch.size(1) * kFramesPerLatent}));
-  std::vector<torch::Tensor> kept;
-  for (size_t i = 0; i < cover.size(); ++i) {
-    kept.push_back(decoded[static_cast<std::int64_t>(i)].narrow(0, cover[i].keep_from * kFramesPerLatent, cover[i].rows * kFramesPerLatent));
+  std::vector<Window> cover;  // in frames
+  torch::Tensor decoded;
+  if (config.global()) {
+    if (frames < kFramesPerLatent || frames % kFramesPerLatent != 0) {
+      ThrowInputError("frames", 0, "a global-latent VAE decodes to a given number of frames, a multiple of 4 (got " + std::to_string(frames) + ")");
+    }
+    cover = Cover(frames, impl_->header.window);
+    const auto expected = static_cast<Eigen::Index>(cover.size()) * config.global_tokens;
+    if (latents.rows() != expected) {
+      ThrowInputError("latents", 0, "expected " + std::to_string(expected) + " latent rows for " + std::to_string(frames) + " frames, got " +
+                                        std::to_string(latents.rows()));
+    }
+    const int length = std::min(frames, impl_->header.window);
+    const auto windows = static_cast<std::int64_t>(cover.size());
+    decoded = impl_->net->Decode(z.view({windows, config.global_tokens, config.latent_dim}), torch::ones({windows, length}));
+  } else {
+    const int units = static_cast<int>(latents.rows()), window = impl_->header.window / kFramesPerLatent;
+    if (frames != 0 && frames != kFramesPerLatent * units) {
+      ThrowInputError("frames", 0, std::to_string(units) + " temporal latents decode to " + std::to_string(kFramesPerLatent * units) +
+                                       " frames, not " + std::to_string(frames));
+    }
+    std::vector<torch::Tensor> windows;
+    for (const Window& w : Cover(units, window)) {
+      windows.push_back(z.narrow(0, w.start, std::min(units, window)));
+      cover.push_back({w.start * kFramesPerLatent, w.keep_from * kFramesPerLatent, w.rows * kFramesPerLatent});
+    }
+    const torch::Tensor batch = torch::stack(windows);
+    decoded = impl_->net->Decode(batch, torch::ones({batch.size(0), batch.size(1) * kFramesPerLatent}));
   }
+  std::vector<torch::Tensor> kept;
+  for (size_t i = 0; i < cover.size(); ++i) kept.push_back(decoded[static_cast<std::int64_t>(i)].narrow(0, cover[i].keep_from, cover[i].rows));
   const Eigen::MatrixXd normalised = MatrixFromTensor(torch::cat(kept, 0));
   motion::Features out = ((normalised.array().rowwise() * impl_->header.std.transpose().array()).rowwise() +
                           impl_->header.mean.transpose().array())
@@ -335,7 +382,9 @@ motion::Features MotionVae::Decode(const Eigen::MatrixXd& latents) const {
   return out;
 }
 
-motion::Features MotionVae::Reconstruct(const motion::Features& features) const { return Decode(Encode(features)); }
+motion::Features MotionVae::Reconstruct(const motion::Features& features) const {
+  return Decode(Encode(features), static_cast<int>(features.rows()) / kFramesPerLatent * kFramesPerLatent);
+}
 
 VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig& config, const VaeTrainOptions& options,
                                  const std::string& out) {
@@ -351,6 +400,7 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
     ThrowInputError("--model-dim", 0, "expected an even model dimension divisible by --heads");
   }
   if (config.layers < 1 || config.latent_dim < 1 || config.ff_dim < 1) ThrowInputError("--layers", 0, "expected positive sizes");
+  if (config.global_tokens < 0) ThrowInputError("--global-tokens", 0, "expected 0 (temporal latent) or a positive number of tokens");
 
   // Normalised train clips with 40 <= rows < 200, cut to a multiple of 4 frames.
   VaeTrainSummary summary;
@@ -449,7 +499,7 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
           (torch::smooth_l1_loss(joints_pred, joints_true, at::Reduction::None).mean({2, 3}) * batch.valid).sum() / frames;
       loss = loss + options.joint_weight * joint_loss;
     }
-    const torch::Tensor tokens = Subsample(batch.valid, kFramesPerLatent);
+    const torch::Tensor tokens = config.global() ? torch::ones({options.batch_size, config.global_tokens}) : Subsample(batch.valid, kFramesPerLatent);
     const torch::Tensor kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).mean(-1);
     loss = loss + options.kl_weight * (kl * tokens).sum() / tokens.sum();
     optimizer.zero_grad();

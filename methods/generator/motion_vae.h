@@ -24,6 +24,18 @@
 // is covered by windows [0, W), [W, 2W), ... and, for the rest r < W, the window [T-W, T) of
 // which only the last r frames (r/4 latents) are kept. Decode uses the same cover over the latent
 // rows, so Reconstruct(x) == Decode(Encode(x)). Inference uses each latent's mean (deterministic).
+//
+// Global latent (VaeConfig::global_tokens = N > 0): MLD's own design, the comparison the temporal
+// latent is measured against. The encoder runs its stack over [N learned distribution tokens,
+// embedded frames + positions] (frames padded in a batch are masked as keys, the tokens never) and
+// Linear(d -> 2 latent_dim) of the N tokens' outputs gives the mean and log-variance of N latents
+// for the whole window (MLD: N = 1, 256-d); no convolutions. The decoder runs its stack over
+// [Linear(latent_dim -> d)(z) for the N latents, one query per frame = sinusoidal positions] and
+// Linear(d -> dim) of the frame outputs gives the features (MLD's "all-encoder" decoder: the
+// frame queries attend to the latent tokens and to each other). The window is then the longest
+// clip one latent covers (196 frames for MLD-like use: every clip of 40 to 199 rows is one window);
+// a longer clip gets one latent set per window of the same cover as above, so Encode returns N
+// rows per window and Decode needs the number of frames.
 #pragma once
 
 #include <Eigen/Core>
@@ -50,8 +62,15 @@ struct VaeConfig {
   int ff_dim = 256;
   int latent_dim = 64;  // per 4 frames (the latent-driven policy's 64-d step latent)
   double dropout = 0.1;
+  // 0 = the temporal latent (one latent_dim vector per 4 frames); N > 0 = MLD's global latent,
+  // N latent_dim vectors per window (clip) from N distribution tokens (see the header).
+  int global_tokens = 0;
   static VaeConfig Paper() { return {256, 9, 4, 1024, 64, 0.1}; }
-  std::string Text() const;  // "d 128, 3 layers, 4 heads, ff 256, latent 64 per 4 frames"
+  // MLD's global-token VAE at the quick sizes: one 256-d latent per clip.
+  static VaeConfig QuickGlobal() { return {128, 3, 4, 256, 256, 0.1, 1}; }
+  bool global() const { return global_tokens > 0; }
+  // "d 128, 3 layers, 4 heads, ff 256, latent 64 per 4 frames" (or "..., latent 1 x 256 per clip")
+  std::string Text() const;
 };
 
 struct VaeTrainOptions {
@@ -102,10 +121,12 @@ class MotionVae {
   static VaeTrainSummary Train(const motion::Dataset& dataset, const VaeConfig& config, const VaeTrainOptions& options,
                                const std::string& out);
 
-  // Raw (unnormalised) features, T x dim, T >= 4 -> latents (T/4 x latent_dim, the means).
+  // Raw (unnormalised) features, T x dim, T >= 4 -> latents (T/4 x latent_dim, the means; a global
+  // VAE: N rows per window of the cover of floor(T/4)*4 frames).
   Eigen::MatrixXd Encode(const motion::Features& features) const;
-  // Latents (n x latent_dim) -> raw features (4n x dim).
-  motion::Features Decode(const Eigen::MatrixXd& latents) const;
+  // Latents (n x latent_dim) -> raw features (4n x dim). `frames` = 0 means 4n (temporal); a
+  // global VAE needs the frame count (a multiple of 4) that the latents were encoded from.
+  motion::Features Decode(const Eigen::MatrixXd& latents, int frames = 0) const;
   // Decode(Encode(features)): floor(T/4)*4 rows.
   motion::Features Reconstruct(const motion::Features& features) const;
 

@@ -115,6 +115,18 @@ TEST(CaptionWords, WordsAreLowerCasedPunctuationDroppedAndUnknownWordsListed) {
   EXPECT_EQ(tokens[2].pos, "X");
 }
 
+TEST(LatentDiffusion, AGlobalLatentVaeIsRefused) {
+  const std::string dir = test::TempDir();
+  VaeTrainOptions vae;
+  vae.epochs = 1;
+  vae.batch_size = 8;
+  vae.window = 196;
+  MotionVae::Train(Tiny().dataset, {32, 1, 2, 64, 16, 0.1, 1}, vae, dir + "/global.ckpt");
+  EXPECT_THROW(MotionGenerator::Train(Tiny().dataset, dir + "/global.ckpt", Vectors(), TinyConfig(), TinyOptions(1, 1),
+                                      dir + "/mg.ckpt"),
+               InputError);
+}
+
 TEST(LatentDiffusion, CheckpointHoldsTheVaeTheLatentStatsAndTheTrainingLengths) {
   const std::string dir = test::TempDir();
   const DiffusionTrainSummary summary = TrainTiny(TinyOptions(1, 1), dir + "/mg.ckpt");

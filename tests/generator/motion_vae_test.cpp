@@ -109,6 +109,77 @@ TEST(MotionVae, OneLatentPerFourFramesAndReconstructIsDecodeOfEncode) {
   EXPECT_THROW(vae.Decode(Eigen::MatrixXd::Zero(2, 7)), InputError);
 }
 
+// MLD's global latent: N latents per window (one window for a clip up to `window` frames),
+// decoded to a given number of frames; the checkpoint keeps the variant.
+TEST(MotionVae, GlobalLatentIsNTokensPerWindowAndDecodesToTheGivenFrames) {
+  const std::string dir = test::TempDir();
+  VaeConfig config = Tiny();
+  config.global_tokens = 2;
+  config.latent_dim = 16;
+  VaeTrainOptions options = TinyOptions(1, 1);
+  options.window = 64;
+  MotionVae::Train(TinyCorpus(), config, options, dir + "/global.ckpt");
+  const MotionVae vae = MotionVae::Load(dir + "/global.ckpt");
+  EXPECT_EQ(vae.config().global_tokens, 2);
+  EXPECT_TRUE(vae.config().global());
+  EXPECT_NE(vae.Describe().find("2 x 16 per clip"), std::string::npos) << vae.Describe();
+  const motion::Features* longest = &TinyCorpus().clips.front().features;
+  for (const motion::MotionClip& c : TinyCorpus().clips) {
+    if (c.features.rows() > longest->rows()) longest = &c.features;
+  }
+  const motion::Features& clip = *longest;
+  ASSERT_GE(clip.rows(), 150);
+  for (int rows : {4, 40, 64, 65, 150}) {
+    const motion::Features f = clip.topRows(rows);
+    const int frames = rows / 4 * 4;
+    const int windows = frames <= 64 ? 1 : (frames + 63) / 64;
+    const Eigen::MatrixXd z = vae.Encode(f);
+    EXPECT_EQ(z.rows(), 2 * windows) << rows;
+    EXPECT_EQ(z.cols(), 16);
+    const motion::Features decoded = vae.Decode(z, frames);
+    EXPECT_EQ(decoded.rows(), frames);
+    EXPECT_EQ(decoded.cols(), motion::kHumanML3DFeatureDim);
+    EXPECT_TRUE(vae.Reconstruct(f) == decoded) << "Reconstruct must be Decode(Encode) and deterministic";
+    EXPECT_THROW(vae.Decode(z), InputError) << "a global latent does not say how many frames it holds";
+    EXPECT_THROW(vae.Decode(z.topRows(1), frames), InputError);
+  }
+  // The latent is of the whole window: changing a late frame changes it (a temporal latent's
+  // first rows would not see it).
+  motion::Features changed = clip.topRows(64);
+  changed.row(60).array() += 0.5;
+  EXPECT_GT((vae.Encode(changed) - vae.Encode(clip.topRows(64))).norm(), 1e-6);
+  // A temporal VAE refuses a frame count other than 4 per latent.
+  MotionVae::Train(TinyCorpus(), Tiny(), TinyOptions(1, 1), dir + "/temporal.ckpt");
+  const MotionVae temporal = MotionVae::Load(dir + "/temporal.ckpt");
+  EXPECT_EQ(temporal.config().global_tokens, 0);
+  const Eigen::MatrixXd zt = temporal.Encode(clip.topRows(40));
+  EXPECT_TRUE(temporal.Decode(zt, 40) == temporal.Decode(zt));
+  EXPECT_THROW(temporal.Decode(zt, 44), InputError);
+}
+
+TEST(MotionVae, GlobalLatentTrainingIsDeterministicAndLowersTheError) {
+  const std::string dir = test::TempDir();
+  VaeConfig config = Tiny();
+  config.layers = 1;
+  config.global_tokens = 1;
+  config.latent_dim = 32;
+  auto options = [](int epochs) {
+    VaeTrainOptions o = TinyOptions(2, epochs);
+    o.batch_size = 4;
+    o.learning_rate = 3e-3;
+    o.window = 196;
+    return o;
+  };
+  MotionVae::Train(TinyCorpus(), config, options(1), dir + "/a.ckpt");
+  MotionVae::Train(TinyCorpus(), config, options(1), dir + "/b.ckpt");
+  const double after_one = TrainReconstructionError(MotionVae::Load(dir + "/a.ckpt"));
+  EXPECT_TRUE(Probe(MotionVae::Load(dir + "/a.ckpt")) == Probe(MotionVae::Load(dir + "/b.ckpt"))) << "same seed, other latents";
+  MotionVae::Train(TinyCorpus(), config, options(12), dir + "/a.ckpt");  // resumes from epoch 1
+  const double after_more = TrainReconstructionError(MotionVae::Load(dir + "/a.ckpt"));
+  std::printf("global latent: normalised reconstruction mean |error| %.4f after 1 epoch, %.4f after 12\n", after_one, after_more);
+  EXPECT_LT(after_more, 0.9 * after_one);
+}
+
 // Train without the class name at every call site.
 VaeTrainSummary TrainTiny(const VaeConfig& c, const VaeTrainOptions& o, const std::string& out) {
   return MotionVae::Train(TinyCorpus(), c, o, out);

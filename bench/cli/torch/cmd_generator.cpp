@@ -1,7 +1,7 @@
 // rfb generator train-vae --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
 //     [--weight-decay X] [--window W] [--joint-weight X] [--kl-weight X] [--threads T]
 //     [--model-dim N --layers N --heads N --ff-dim N --latent-dim N --dropout X | --paper-sizes]
-//     [--no-resume]
+//     [--global-tokens N] [--no-resume]
 //   trains the motion VAE (methods/generator/motion_vae.h) on DIR's train split; progress on
 //   stderr; Ctrl-C (SIGINT/SIGTERM) saves CKPT.state, exit 130, and the same command resumes.
 // rfb generator reconstruct --vae CKPT --dataset DIR [--split test] --out OUT [--overwrite]
@@ -69,7 +69,11 @@ struct TrainVaeArgs {
 void RunTrainVae(TrainVaeArgs& args) {
   if (args.options.epochs < 1) ThrowInputError("--epochs", 0, "expected at least 1 epoch");
   if (!(args.options.learning_rate > 0.0)) ThrowInputError("--lr", 0, "expected a positive learning rate");
-  if (args.paper_sizes) args.config = generator::VaeConfig::Paper();
+  if (args.paper_sizes) {
+    const int global_tokens = args.config.global_tokens;
+    args.config = generator::VaeConfig::Paper();
+    args.config.global_tokens = global_tokens;
+  }
   motion::LoadOptions load;
   load.joints = false;
   load.captions = false;
@@ -375,7 +379,11 @@ void AddGeneratorCommands(CLI::App& app) {
   train->add_option("--layers", train_args->config.layers, "transformer layers per stack")->capture_default_str();
   train->add_option("--heads", train_args->config.heads, "attention heads")->capture_default_str();
   train->add_option("--ff-dim", train_args->config.ff_dim, "feed-forward width")->capture_default_str();
-  train->add_option("--latent-dim", train_args->config.latent_dim, "latent size per 4 frames")->capture_default_str();
+  train->add_option("--latent-dim", train_args->config.latent_dim, "latent size (per 4 frames; per token with --global-tokens)")->capture_default_str();
+  train->add_option("--global-tokens", train_args->config.global_tokens,
+                    "0 = the temporal latent; N > 0 = MLD's global latent, N tokens per clip (MLD-like: --global-tokens 1 "
+                    "--latent-dim 256 --window 196)")
+      ->capture_default_str();
   train->add_option("--dropout", train_args->config.dropout, "dropout in the transformer layers")->capture_default_str();
   train->add_flag("--paper-sizes", train_args->paper_sizes, "MLD-like sizes: d 256, 9 layers, ff 1024");
   train->add_flag("--no-resume", train_args->no_resume, "ignore an existing <out>.state");
