@@ -107,6 +107,35 @@ struct GeneratorNetImpl : torch::nn::Module {
     return out(out_norm(h.transpose(0, 1).narrow(1, 1 + text.size(1), l)));
   }
 
+  // The sampler's denoiser: the same network as Denoise, for inference only (no autograd, no
+  // dropout), with what does not change over the DDIM steps computed once by the caller and each
+  // transformer layer run as ONE fused op (ATen's _transformer_encoder_layer_fwd: in-projection,
+  // masked softmax attention, out-projection, residuals, LayerNorms and feed-forward, batch
+  // first), instead of libtorch's MultiheadAttention that re-derives the masks and transposes
+  // in every layer. Equal to Denoise to float rounding (tested). `prefix`: the rows' [timestep
+  // token, text tokens] (B, 1 + W, d); `positions`: the latent tokens' (L, d) positions;
+  // `padding` (B, 1 + W + L) bool, or undefined when no row has a padded token (the op then
+  // takes its unmasked softmax).
+  torch::Tensor DenoiseForSampling(const torch::Tensor& prefix, const torch::Tensor& x, const torch::Tensor& positions,
+                                   const torch::Tensor& padding) {
+    const std::int64_t l = x.size(1);
+    torch::Tensor h = torch::cat({prefix, latent_in(x) + positions + latent_segment}, 1);  // (2B, S, d)
+    for (auto& layer : layers) {
+      const auto& attention = layer->self_attn;
+      h = at::_transformer_encoder_layer_fwd(
+          h, d, attention->options.num_heads(), attention->in_proj_weight, attention->in_proj_bias,
+          attention->out_proj->weight, attention->out_proj->bias, /*use_gelu=*/true, /*norm_first=*/false,
+          layer->norm1->options.eps(), layer->norm1->weight, layer->norm1->bias, layer->norm2->weight,
+          layer->norm2->bias, layer->linear1->weight, layer->linear1->bias, layer->linear2->weight,
+          layer->linear2->bias, padding.defined() ? c10::optional<at::Tensor>(padding) : c10::nullopt,
+          /*mask_type: a (B, S) key padding mask=*/1);
+    }
+    return out(out_norm(h.narrow(1, prefix.size(1), l)));
+  }
+
+  // The timestep tokens of the timesteps t (n) -> (n, d), as Denoise computes them.
+  torch::Tensor TimeTokens(const torch::Tensor& t) { return time_out(torch::silu(time_in(TimestepEmbedding(t, d)))); }
+
   torch::Tensor forward(const torch::Tensor& words, const torch::Tensor& word_valid, const torch::Tensor& x,
                         const torch::Tensor& latent_valid, const torch::Tensor& t) {
     const auto [text, text_padding] = EncodeText(words, word_valid);
@@ -657,7 +686,7 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
   for (const SampleRequest& r : requests) {
     if (r.rows < 1) ThrowInputError("length", 0, "expected at least one latent row (4 frames)");
   }
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;
   const std::vector<int> timesteps = DdimTimesteps(kDiffusionTrainSteps, options.steps);
   const int latent_dim = impl_->header.latent_dim;
   const torch::Tensor mean = FromEigen(impl_->header.latent_mean).to(torch::kFloat),
@@ -677,11 +706,41 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
     pointers.resize(2 * count, nullptr);  // the empty conditions
     const EncodedText text = impl_->Encode(MakeTextBatch(pointers, impl_->header.word_dim));
     LatentBatch x = PadLatents(noise, latent_dim);
+    // What every step shares: the latents' positions, the timestep tokens of all the steps (one
+    // batch) and the rows' text tokens with their key padding (timestep and latent tokens added).
+    // When every request of the batch has as many words and latent rows as the others (e.g. K
+    // samples of one text), nothing is padded but the empty condition's words: the cond rows and
+    // the uncond rows (the begin token alone; its padded words never reached it) then run as two
+    // unmasked forwards, without computing padded tokens. Otherwise one forward of 2B rows with
+    // the key padding mask.
+    GeneratorNetImpl& net = *impl_->net;
+    const auto b = static_cast<std::int64_t>(count), l = x.x.size(1);
+    bool uniform = true;
+    for (size_t i = 1; i < count; ++i) {
+      uniform = uniform && words[i].rows() == words[0].rows() && requests[first + i].rows == requests[first].rows;
+    }
+    const torch::Tensor positions = Positions(l, net.d);
+    const torch::Tensor time_tokens =
+        net.TimeTokens(torch::tensor(std::vector<std::int64_t>(timesteps.begin(), timesteps.end())));  // (steps, d)
+    const torch::Tensor cond_text = text.tokens.narrow(0, 0, b), uncond_text = text.tokens.narrow(0, b, b).narrow(1, 0, 1);
+    const torch::Tensor padding =
+        uniform ? torch::Tensor()
+                : torch::cat({torch::zeros({2 * b, 1}, torch::kBool), text.padding, torch::cat({x.valid, x.valid}, 0).lt(0.5)}, 1);
     for (size_t k = 0; k < timesteps.size(); ++k) {
       const int t = timesteps[k], t_prev = k + 1 < timesteps.size() ? timesteps[k + 1] : -1;
       const DdimStep step = DdimStepCoefficients(impl_->schedule, t, t_prev);
-      const torch::Tensor eps = impl_->Guided(x, text, t, options.guidance);
-      x.x = step.x_scale * x.x + step.eps_scale * eps;
+      const torch::Tensor time = time_tokens[static_cast<std::int64_t>(k)].view({1, 1, net.d});
+      torch::Tensor cond, uncond;
+      if (uniform) {
+        cond = net.DenoiseForSampling(torch::cat({time.expand({b, 1, net.d}), cond_text}, 1), x.x, positions, padding);
+        uncond = net.DenoiseForSampling(torch::cat({time.expand({b, 1, net.d}), uncond_text}, 1), x.x, positions, padding);
+      } else {
+        const torch::Tensor eps = net.DenoiseForSampling(torch::cat({time.expand({2 * b, 1, net.d}), text.tokens}, 1),
+                                                         torch::cat({x.x, x.x}, 0), positions, padding);
+        cond = eps.narrow(0, 0, b);
+        uncond = eps.narrow(0, b, b);
+      }
+      x.x = step.x_scale * x.x + step.eps_scale * (uncond + options.guidance * (cond - uncond));
     }
     for (size_t i = 0; i < count; ++i) {
       const torch::Tensor z = x.x[static_cast<std::int64_t>(i)].narrow(0, 0, requests[first + i].rows) * std + mean;

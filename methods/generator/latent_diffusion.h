@@ -20,9 +20,13 @@
 //   valid latent rows; 10% of the captions dropped (the empty condition) for classifier-free
 //   guidance, and each word's vector replaced by the unknown-word zero with `word_dropout`.
 // Sampling: DDIM (eta 0, 50 steps by default) from x_T ~ N(0, I) drawn from the request's seed;
-//   each step predicts the conditional and the unconditional noise in ONE forward of a batch of
-//   2B (the B requests with their texts, then the same B with the empty condition) and guides
-//   with eps_u + s (eps_c - eps_u), s = 7.5.
+//   each step predicts the conditional and the unconditional noise and guides with
+//   eps_u + s (eps_c - eps_u), s = 7.5. The text is encoded once for all steps, the timestep
+//   tokens of all steps in one batch, and each denoiser layer runs as one fused ATen op
+//   (inference only; equal to the modules' forward to float rounding). A batch of B requests of
+//   mixed lengths is one forward of 2B rows (texts, then the empty condition) under a key padding
+//   mask; B requests of equal word count and length (K samples of a text) are two unmasked
+//   forwards, cond and uncond (the empty condition without its padded words).
 #pragma once
 
 #include <Eigen/Core>

@@ -208,6 +208,41 @@ TEST(LatentDiffusion, SamplingIsDdimOverTheScheduleWithGuidance) {
   EXPECT_THROW(mg.Sample({{"a person walks", 4, 1}}, bad), InputError);
 }
 
+// Sample runs each transformer layer as one fused ATen op over precomputed timestep tokens,
+// masked in a batch of mixed lengths and texts, unmasked in two forwards (cond, uncond) when the
+// requests have equal lengths; PredictNoise/GuidedNoise run the modules. Either way each sample
+// equals the step loop over GuidedNoise to float rounding, and the same sample alone.
+TEST(LatentDiffusion, TheSamplersFusedDenoiserEqualsTheModules) {
+  const std::string dir = test::TempDir();
+  TrainTiny(TinyOptions(3, 1), dir + "/mg.ckpt");
+  const MotionGenerator mg = MotionGenerator::Load(dir + "/mg.ckpt", Vectors());
+  const NoiseSchedule schedule = NoiseSchedule::ScaledLinear(1000);
+  SamplingOptions options;
+  options.steps = 10;
+  double worst = 0.0;
+  auto check = [&](const std::vector<SampleRequest>& requests) {
+    const std::vector<Eigen::MatrixXd> batched = mg.Sample(requests, options);
+    for (size_t i = 0; i < requests.size(); ++i) {
+      Eigen::MatrixXd x = mg.InitialNoise(requests[i].rows, requests[i].noise_seed);
+      const std::vector<int> timesteps = DdimTimesteps(1000, options.steps);
+      for (size_t k = 0; k < timesteps.size(); ++k) {
+        const DdimStep step =
+            DdimStepCoefficients(schedule, timesteps[k], k + 1 < timesteps.size() ? timesteps[k + 1] : -1);
+        x = step.x_scale * x + step.eps_scale * mg.GuidedNoise({x, timesteps[k], requests[i].text});
+      }
+      const Eigen::MatrixXd expected =
+          (x.array().rowwise() * mg.latent_std().transpose().array()).rowwise() + mg.latent_mean().transpose().array();
+      ASSERT_EQ(batched[i].rows(), requests[i].rows);
+      worst = std::max(worst, (batched[i] - expected).cwiseAbs().maxCoeff() / (1.0 + expected.cwiseAbs().maxCoeff()));
+      EXPECT_TRUE(mg.Sample({requests[i]}, options)[0].isApprox(batched[i], 1e-4)) << "request " << i << " alone";
+    }
+  };
+  check({{"a person walks in a circle and then sits down", 7, 9}, {"", 3, 4}, {"someone jumps", 5, 2}});  // masked
+  check({{"a person walks forward", 6, 1}, {"someone jumps up high", 6, 2}, {"a person walks forward", 6, 3}});  // unmasked
+  std::printf("fused sampler vs the modules' step loop: worst relative difference %.2e\n", worst);
+  EXPECT_LT(worst, 1e-4);
+}
+
 TEST(LatentDiffusion, SameSeedSameSamplesOtherSeedOtherSamples) {
   const std::string dir = test::TempDir();
   TrainTiny(TinyOptions(4), dir + "/a.ckpt");

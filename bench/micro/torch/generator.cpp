@@ -1,12 +1,15 @@
 // How fast does the motion generator sample on the CPU? DDIM 50 steps with classifier-free
-// guidance 7.5 (cond + uncond in one forward) of 10 s motions (50 latent rows of 64): batches of
-// 1 (the single-sample latency) and of 8 and 32 requests (counter time_per_sample), on 1 and 2
-// torch threads; and the VAE decoding of a sampled sequence. Uses the committed generator
+// guidance 7.5 (a cond and an uncond prediction per step) of 10 s motions (50 latent rows of 64): batches of
+// 1 (the single-sample latency) and of 8 and 32 requests (counters ms_per_sample, wall, and
+// cpu_ms_per_sample, the calling thread's CPU time), on 1 and 2 torch threads; the latents only:
+// the VAE decoding of a sampled sequence (to features) is BM_DecodeTenSeconds. Uses the committed generator
 // (data/generator/mg_quick.ckpt, the quick sizes), or the file named by RFB_MG; run from the
 // source tree or from build/<dir>/bin. The weights do not change the work, only its result.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <optional>
 
 #include "methods/generator/latent_diffusion.h"
@@ -28,6 +31,12 @@ struct Shared {
   }
 };
 
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
 Shared& Get() {
   static Shared shared;
   return shared;
@@ -43,15 +52,21 @@ void BM_SampleTenSecondsDdim50Guided(benchmark::State& state) {
         {"a person walks forward and then turns around", kTenSecondsRows, static_cast<std::uint64_t>(i)});
   rfb::generator::SamplingOptions options;
   options.max_batch = batch;
+  double wall_ms = 0.0, cpu_ms = 0.0;
   for (auto _ : state) {
+    const auto wall0 = std::chrono::steady_clock::now();
+    const double cpu0 = ThreadCpuMs();
     const std::vector<Eigen::MatrixXd> latents = s.mg->Sample(requests, options);
     benchmark::DoNotOptimize(latents.front().data());
+    cpu_ms += ThreadCpuMs() - cpu0;
+    wall_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
   }
-  // Printed as a time (the inverse of a rate): wall time per sample of the batch.
-  state.counters["time_per_sample"] = benchmark::Counter(batch * static_cast<double>(state.iterations()),
-                                                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["samples_per_s"] =
-      benchmark::Counter(batch * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  // Per sample of the batch: wall time, and the CPU time of the calling thread (which on a loaded
+  // machine says what the work costs; with 2 threads the other thread's share is not in it).
+  const double samples = batch * static_cast<double>(state.iterations());
+  state.counters["ms_per_sample"] = wall_ms / samples;
+  state.counters["cpu_ms_per_sample"] = cpu_ms / samples;
+  state.counters["samples_per_s"] = benchmark::Counter(samples, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SampleTenSecondsDdim50Guided)
     ->ArgsProduct({{1, 8, 32}, {1, 2}})
