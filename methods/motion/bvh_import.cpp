@@ -386,17 +386,18 @@ std::vector<corpus::ActionSpec> ActionsForLabel(const std::string& content, cons
   return {};
 }
 
-namespace {
+const std::vector<std::string>& StylePhrasesFor(const std::string& style) {
+  static const std::vector<std::string> none;
+  const auto found = StylePhrases().find(style);
+  return found == StylePhrases().end() ? none : found->second;
+}
 
-// The style words of `style` spliced in before a caption's final punctuation.
-void AddStyle(TaggedCaption& caption, const std::string& style_phrase) {
-  const TaggedCaption words = ExpandWithSubject(style_phrase, "their");
+void AddStylePhrase(TaggedCaption& caption, const std::string& phrase) {
+  const TaggedCaption words = ExpandWithSubject(phrase, "their");
   auto end = caption.end();
   while (end != caption.begin() && std::prev(end)->pos == "PUNCT") --end;
   caption.insert(end, words.begin(), words.end());
 }
-
-}  // namespace
 
 std::vector<Caption> CaptionsForLabels(const BvhLabels& labels, std::uint64_t seed, const JointPositions& joints,
                                        int styled_captions) {
@@ -408,7 +409,7 @@ std::vector<Caption> CaptionsForLabels(const BvhLabels& labels, std::uint64_t se
     std::vector<TaggedCaption> tagged = corpus::MakeCaptions(actions, rng, 3);
     if (!styles.empty()) {
       for (size_t i = tagged.size() - std::min(tagged.size(), static_cast<size_t>(std::max(0, styled_captions))); i < tagged.size(); ++i) {
-        AddStyle(tagged[i], rng.Pick(styles));
+        AddStylePhrase(tagged[i], rng.Pick(styles));
       }
     }
     std::vector<Caption> captions;

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "methods/motion/bvh.h"
+#include "methods/motion/corpus_grammar.h"
 #include "methods/motion/corpus_motion.h"
 #include "methods/motion/dataset.h"
 #include "methods/motion/skeleton.h"
@@ -80,6 +81,11 @@ std::vector<corpus::ActionSpec> ActionsForLabel(const std::string& content, cons
 // on Bandai-2's test split the best possible R-Precision top-3 is 0.78 then, 0.91 with 3 of 3).
 std::vector<Caption> CaptionsForLabels(const BvhLabels& labels, std::uint64_t seed, const JointPositions& joints = {},
                                        int styled_captions = 3);
+// The phrases that name an acted style in a caption ("in a feminine way", ...; empty for "normal"
+// and unknown styles), and one of them spliced in before a caption's final punctuation. The
+// synthetic corpus names its acted styles (corpus.h, realism 3) with the same words.
+const std::vector<std::string>& StylePhrasesFor(const std::string& style);
+void AddStylePhrase(TaggedCaption& caption, const std::string& phrase);
 
 struct BvhDatasetOptions {
   BvhImportOptions import;

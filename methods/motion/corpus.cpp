@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "methods/motion/bvh_import.h"
 #include "methods/motion/corpus_captions.h"
 #include "sim/util/atomic_file.h"
 
@@ -175,6 +176,67 @@ bool CropToSteadyGait(corpus::ClipResult* result) {
   return true;
 }
 
+// Families whose tempo an acted style changes (the gaits keep their cadence and speed rules).
+bool IsGait(Family family) {
+  return family == Family::kWalk || family == Family::kJog || family == Family::kRun || family == Family::kWalkCircle;
+}
+
+// One of Bandai-2's acted styles, its traits read from that dataset's train split (per style,
+// class means over its clips: ankle spacing standing and walking, the highest wrist over the
+// pelvis in raise and wave clips, elbow angle, joint speed, gait arm swing and lean). Each clip
+// draws its own values around them.
+struct ActedStyleTraits {
+  double stance_width = 0.0;  // m at body scale 1, feet apart standing
+  double tempo = 1.0;         // times the tempo of non-gait actions
+  double amplitude = 1.0;     // times their amplitude
+  double speed = 1.0;         // times a gait's speed
+  double hang_abduction = 0.0;  // rad added to the hanging arms' abduction (elbows out)
+  bool hands_forward = true;    // keep the realism-2 forward carriage of the hands
+  bool straight_arms = false;   // no carry bend at rest
+};
+
+ActedStyleTraits DrawActedStyle(const std::string& style, Rng& rng, corpus::StancePosture* posture) {
+  ActedStyleTraits t;
+  if (style == "feminine") {  // narrow stance, arms raised only to the chest with the elbows bent, slow
+    t.stance_width = rng.Uniform(0.13, 0.19);
+    posture->gait_width = rng.Uniform(0.85, 1.05);
+    posture->arm_raise_height = rng.Uniform(0.4, 0.6);
+    posture->arm_action_reach = rng.Uniform(0.55, 0.75);
+    t.tempo = rng.Uniform(0.55, 0.8);
+    t.amplitude = rng.Uniform(0.6, 0.85);
+    t.hands_forward = false;
+    t.hang_abduction = -rng.Uniform(0.0, 0.05);
+    posture->arm_elbows_in = rng.Uniform(0.5, 0.9);
+    posture->gait_arm_swing = rng.Uniform(0.6, 1.0);
+    posture->gait_arm_reach = rng.Uniform(0.15, 0.25);
+  } else if (style == "masculine") {  // wide stance, elbows out, slow and deliberate, leaning gait, bent arms
+    t.stance_width = rng.Uniform(0.30, 0.38);
+    posture->gait_width = rng.Uniform(0.75, 0.95);
+    posture->arm_raise_height = rng.Uniform(1.0, 1.1);
+    posture->arm_action_reach = rng.Uniform(0.8, 0.92);
+    t.hang_abduction = rng.Uniform(0.1, 0.2);
+    t.tempo = rng.Uniform(0.6, 0.85);
+    posture->lean_scale *= rng.Uniform(1.8, 2.6);
+    t.straight_arms = true;  // straight hanging arms, bent only while walking
+    posture->walk_arm_reach = -rng.Uniform(0.1, 0.2);
+    posture->gait_arm_reach = rng.Uniform(0.2, 0.3);
+  } else if (style == "youthful") {  // wide stance, straight arms flung wide and high, quick, big arm swing
+    t.stance_width = rng.Uniform(0.28, 0.36);
+    posture->gait_width = rng.Uniform(0.6, 0.75);
+    posture->arm_raise_height = rng.Uniform(1.0, 1.15);
+    posture->arm_action_reach = rng.Uniform(1.25, 1.4);
+    posture->arm_action_out = rng.Uniform(0.15, 0.35);
+    t.tempo = rng.Uniform(1.2, 1.5);
+    t.amplitude = rng.Uniform(1.1, 1.4);
+    t.speed = rng.Uniform(1.05, 1.15);
+    t.hang_abduction = rng.Uniform(0.05, 0.15);
+    t.straight_arms = true;
+    posture->gait_arm_swing = rng.Uniform(2.2, 3.0);
+    posture->gait_arm_reach = rng.Uniform(0.2, 0.3);
+  }
+  return t;
+}
+
 }  // namespace
 
 Caption ToDatasetCaption(const TaggedCaption& caption) {
@@ -222,6 +284,32 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     mid_gait = rng.Chance(0.6 * r);
     for (double& roll : proportions.spine_roll) roll = r * rng.Uniform(-0.06, 0.06);
   }
+  // Level 3 draws from its own stream, so that a clip keeps its level-2 actions and captions.
+  Rng style_rng(corpus::ClipSeed(seed ^ 0x3a7c5e11d0f1e5ULL, static_cast<std::uint64_t>(index)));
+  ActedStyleTraits style;
+  if (options.realism > 2.0) {
+    const double r = std::min(1.0, options.realism - 2.0);
+    proportions.neck_posture = std::clamp(proportions.rig_posture + r * style_rng.Uniform(-0.5, 0.5), 0.0, 1.0);
+    proportions.shoulder_posture = std::clamp(proportions.rig_posture + r * style_rng.Uniform(-0.5, 0.5), 0.0, 1.0);
+    // Hanging arms carried as Bandai-2's train clips stand (hands about 0.17 m ahead of the pelvis,
+    // elbows near 150 degrees), and raised arms held less straight and less high than the defaults.
+    proportions.arm_carry_flexion = r * style_rng.Uniform(0.1, 0.4);
+    proportions.arm_carry_bend = r * style_rng.Uniform(0.0, 0.06);
+    posture.arm_action_reach = 1.0 - r * style_rng.Uniform(0.0, 0.18);
+    posture.overhead_flexion = 2.9 - r * style_rng.Uniform(0.0, 0.7);
+    posture.raise_hold = 1.0 + r * style_rng.Uniform(0.0, 1.5);
+    posture.wave_sway = 1.0 + r * style_rng.Uniform(0.0, 1.0);
+    if (style_rng.Chance(0.6 * r)) {
+      static const std::vector<std::string> styles = {"feminine", "masculine", "youthful"};
+      clip.style = style_rng.Pick(styles);
+      style = DrawActedStyle(clip.style, style_rng, &posture);
+      stance_width = style.stance_width * clip.body_scale;
+      proportions.arm_hang_abduction += style.hang_abduction;
+      if (!style.hands_forward) proportions.arm_carry_flexion = 0.0;
+      if (style.straight_arms) proportions.arm_carry_bend = 0.0;
+      proportions.arm_hang_abduction = std::max(0.02, proportions.arm_hang_abduction);
+    }
+  }
   const corpus::BodyShape body = corpus::BodyShape::FromProportions(clip.body_scale, proportions);
   clip.body = body;
 
@@ -238,6 +326,31 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     }
   } else {
     clip.actions.push_back(SampleAction(rng.Pick(grounded), rng));
+  }
+
+  if (options.realism > 2.0 && clip.actions.size() > 1 && IsStraightGait({clip.actions.front()}) &&
+      clip.actions.front().direction == Direction::kForward &&
+      style_rng.Chance(0.5 * std::min(1.0, options.realism - 2.0))) {
+    // Half of the composites that start walking or running ahead turn next, as people do at the
+    // end of a walk (a random second action rarely is a turn).
+    ActionSpec turn = SampleAction(Family::kTurn, style_rng);
+    turn.angle_deg = style_rng.Chance(0.7) ? 90.0 : 180.0;
+    clip.actions[1] = turn;
+  }
+  if (options.realism > 2.0) {  // waves as long as a captured one (Bandai-2's last about 6 s)
+    for (ActionSpec& action : clip.actions) {
+      if (action.family == Family::kWave || action.family == Family::kWaveBoth) action.count = style_rng.Int(2, 14);
+    }
+  }
+  if (!clip.style.empty()) {
+    for (ActionSpec& action : clip.actions) {
+      if (IsGait(action.family)) {
+        action.speed *= style.speed;
+      } else {
+        action.tempo *= style.tempo;
+        action.amplitude *= style.amplitude;
+      }
+    }
   }
 
   int lead_in = rng.Int(2, 6), lead_out = rng.Int(2, 6);
@@ -279,6 +392,10 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
   clip.diagnostics = result.diagnostics;
   clip.stance_height_clamps = result.stance_height_clamps;
   clip.captions = corpus::MakeCaptions(clip.actions, rng, 3, clip.body_scale, from_rest);
+  if (!clip.style.empty()) {  // the style named in every caption, as Bandai-2's are
+    const std::vector<std::string>& phrases = StylePhrasesFor(clip.style);
+    for (TaggedCaption& caption : clip.captions) AddStylePhrase(caption, style_rng.Pick(phrases));
+  }
   if (clip.actions.size() == 1) {
     clip.category = corpus::FamilyName(clip.actions.front().family);
     clip.flag = corpus::FlagName(clip.actions.front().family);
@@ -375,6 +492,7 @@ CorpusSummary WriteCorpus(const std::string& dir, const CorpusOptions& options, 
                         {"flag", clip.flag},
                         {"body_scale", std::round(clip.body_scale * 1e4) / 1e4},
                         {"frames", out.joints.rows()}});
+    if (options.realism > 2.0) per_clip.back()["style"] = clip.style;
     if (clip.flag != "grounded") {
       flagged_ids.push_back(clip.id);
       ++summary.flagged;

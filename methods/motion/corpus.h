@@ -42,7 +42,12 @@ struct CorpusOptions {
   // of it at the hips, travel yaw U(-0.15, 0.15) rad), arm carriage and spine (corpus_body.h BodyProportions: hands
   // U(0, 0.25) rad forward, reach U(0, 12)% shorter, U(0, 0.15) rad out in gaits, spine bones
   // rolled U(-0.06, 0.06) rad), and 60% of the straight gaits are cut to their steady part. Up to
-  // 1 a clip is the same as before level 2 existed.
+  // 1 a clip is the same as before level 2 existed. From 2 to 3, times (realism - 2), 60% of the
+  // clips act one of Bandai-2's styles, named in all three captions ("in a feminine way"):
+  // feminine, masculine or youthful, each with the traits that Bandai-2's train split shows for
+  // it (ActedStyleTraits in corpus.cpp: stance width, how high and how straight the arms rise and
+  // wave, tempo, arm swing, trunk lean); and every clip's rig posture is drawn per bone group
+  // (spine, neck and head, shoulders) instead of one blend. Up to 2 a clip is as before.
   double realism = 1.0;
   double composite_fraction = 0.35;
   // Splits (fractions of all clips; the rest is test).
@@ -57,6 +62,7 @@ struct CorpusClip {
   std::vector<corpus::ActionSpec> actions;  // what was performed, in order
   std::string category;                     // family name or "composite"
   std::string flag;                         // "grounded", "non_grounded", "object_interaction"
+  std::string style;                        // acted style (realism 3): "feminine", ...; "" when none
   double body_scale = 1.0;                  // 1 = about 1.70 m tall
   corpus::BodyShape body;                   // the clip's body: body_scale and its proportions
   std::vector<corpus::Flight> flights;      // ballistic phases (frames)

@@ -50,16 +50,18 @@ BodyShape BodyShape::FromProportions(double s, const BodyProportions& p) {
   b.arm_carry_bend = p.arm_carry_bend;
   b.arm_carry_abduction = p.arm_carry_abduction;
   // Directions of the upright posture (unit vectors, blended with the defaults by rig_posture).
-  auto blend = [&](Vector3d& bone, const Vector3d& upright) {
+  auto blend = [&](Vector3d& bone, const Vector3d& upright, double w) {
     const double length = bone.norm();
-    bone = (length * ((1.0 - p.rig_posture) * bone.normalized() + p.rig_posture * upright.normalized()).normalized()).eval();
+    bone = (length * ((1.0 - w) * bone.normalized() + w * upright.normalized()).normalized()).eval();
   };
-  blend(b.spine1, Vector3d(0.0, 1.0, -0.05));
-  blend(b.spine2, Vector3d(0.0, 1.0, -0.05));
-  blend(b.spine3, Vector3d(0.0, 1.0, -0.04));
-  blend(b.neck, Vector3d(0.0, 1.0, -0.02));
-  blend(b.head, Vector3d(0.0, 1.0, 0.09));
-  blend(b.shoulder, Vector3d(0.94, -0.14, -0.31));
+  const double neck_w = p.neck_posture < 0.0 ? p.rig_posture : p.neck_posture;
+  const double shoulder_w = p.shoulder_posture < 0.0 ? p.rig_posture : p.shoulder_posture;
+  blend(b.spine1, Vector3d(0.0, 1.0, -0.05), p.rig_posture);
+  blend(b.spine2, Vector3d(0.0, 1.0, -0.05), p.rig_posture);
+  blend(b.spine3, Vector3d(0.0, 1.0, -0.04), p.rig_posture);
+  blend(b.neck, Vector3d(0.0, 1.0, -0.02), neck_w);
+  blend(b.head, Vector3d(0.0, 1.0, 0.09), neck_w);
+  blend(b.shoulder, Vector3d(0.94, -0.14, -0.31), shoulder_w);
   Vector3d* spine[3] = {&b.spine1, &b.spine2, &b.spine3};
   for (int k = 0; k < 3; ++k) *spine[k] = Eigen::AngleAxisd(p.spine_roll[k], Vector3d::UnitZ()) * *spine[k];
   return b;

@@ -36,6 +36,9 @@ struct BodyProportions {
   // the collars; 1: a capture rig's straight, upright spine chain, the head nearly upright and the
   // shoulder joints set back from the collars. Bone directions are blended, lengths kept.
   double rig_posture = 0.0;
+  // The same blend for the neck and head, and for the shoulders, on their own (negative: rig_posture).
+  double neck_posture = -1.0;
+  double shoulder_posture = -1.0;
   // rad, spine1, spine2 and spine3 bones tilted sideways (about the forward axis): the small
   // left-right asymmetry of a real spine, or of a rig's spine joints placed off the midline.
   double spine_roll[3] = {0.0, 0.0, 0.0};

@@ -499,8 +499,9 @@ void ClipBuilder::RunGait(const Path& path, const std::vector<GaitStep>& steps, 
       } else {
         drive = (other - pose.pelvis).dot(forward) / (0.5 * body_.LegLength());
       }
-      const double flexion = arm_swing * std::clamp(drive, -1.2, 1.2);
-      const double reach = march || arm_swing > 0.5 ? 0.97 - 0.3 * r : 0.97;
+      const double flexion = posture_.gait_arm_swing * arm_swing * std::clamp(drive, -1.2, 1.2);
+      const double reach = march || arm_swing > 0.5 ? 0.97 - 0.3 * r + posture_.gait_arm_reach * r
+                                                    : 0.97 + posture_.walk_arm_reach * r;
       ArmPose swing = ArmFromAngles(body_, side, 0.12 + body_.arm_carry_abduction, flexion + body_.arm_carry_flexion,
                                     reach - body_.arm_carry_bend);
       pose.arm[side] = BlendArm(HangingArm(body_, side), swing, std::max(r, march ? 1.0 : 0.0) *
@@ -1099,6 +1100,25 @@ void ClipBuilder::Strikes(const ActionSpec& spec, const std::vector<int>& strike
   }
 }
 
+void ClipBuilder::StyleWavingHand(Side side, Vector3d* hand) const {
+  // Height over the shoulder scaled (below 1 twice as fast: at 0.5 the hand waves at shoulder
+  // height, in front of the chest), the hand moved out sideways, then the shoulder-wrist reach
+  // scaled and kept within the arm's length.
+  const double sign = SideSign(side);
+  const double height = hand->y();
+  const double h = posture_.arm_raise_height;
+  hand->y() = (h < 1.0 ? 2.0 * h - 1.0 : h) * height;
+  hand->z() += (1.0 - std::min(1.0, posture_.arm_raise_height)) * 0.15 * body_.scale;
+  hand->x() += sign * std::sin(posture_.arm_action_out) * std::abs(height);
+  const double reach = std::min(0.995 * body_.ArmLength(), posture_.arm_action_reach * hand->norm());
+  *hand = reach * hand->normalized();
+}
+
+Vector3d ClipBuilder::ElbowsIn(const Vector3d& pole) const {
+  const double w = std::clamp(posture_.arm_elbows_in, 0.0, 1.0);
+  return ((1.0 - w) * pole.normalized() + w * Vector3d(0.0, -1.0, 0.0)).normalized();
+}
+
 void ClipBuilder::Wave(const ActionSpec& spec) {
   const bool both = spec.family == Family::kWaveBoth || spec.both;
   const int raise = Frames(0.45 / spec.tempo), lower = Frames(0.45 / spec.tempo);
@@ -1119,12 +1139,16 @@ void ClipBuilder::Wave(const ActionSpec& spec) {
       const double sign = SideSign(side);
       ArmPose target;
       if (both) {
-        target.hand = Vector3d(sign * 0.12 * s + 0.12 * s * spec.amplitude * oscillation, 0.42 * s, 0.08 * s);
+        target.hand = Vector3d(sign * 0.12 * s + posture_.wave_sway * 0.12 * s * spec.amplitude * oscillation, 0.42 * s, 0.08 * s);
         target.pole = Vector3d(sign, 0.0, -0.3);
       } else {
-        target.hand = Vector3d(sign * 0.20 * s + sign * 0.09 * s * spec.amplitude * oscillation, 0.30 * s, 0.12 * s);
+        target.hand = Vector3d(sign * 0.20 * s + sign * posture_.wave_sway * 0.09 * s * spec.amplitude * oscillation, 0.30 * s, 0.12 * s);
         target.pole = Vector3d(sign, -0.5, -0.2);
       }
+      if (posture_.arm_raise_height != 1.0 || posture_.arm_action_reach != 1.0 || posture_.arm_action_out != 0.0) {
+        StyleWavingHand(side, &target.hand);
+      }
+      if (posture_.arm_elbows_in > 0.0) target.pole = ElbowsIn(target.pole);
       pose.arm[side] = BlendArm(pose.arm[side], target, w);
       pose.shrug[side] = 0.12 * w;
     }
@@ -1135,7 +1159,8 @@ void ClipBuilder::Wave(const ActionSpec& spec) {
 void ClipBuilder::RaiseArms(const ActionSpec& spec) {
   // Variants: 0 forwards, 1 sideways, 2 overhead; `both` or one arm (spec.side).
   const int reps = std::max(1, spec.count);
-  const int raise = Frames(0.7 / spec.tempo), hold = Frames(0.6 / spec.tempo), lower = Frames(0.7 / spec.tempo);
+  const int raise = Frames(0.7 / spec.tempo), hold = Frames(posture_.raise_hold * 0.6 / spec.tempo),
+            lower = Frames(0.7 / spec.tempo);
   const int first = Append(2 + reps * (raise + hold + lower + 2) + 2);
   for (int r = 0; r < reps; ++r) {
     const int start = first + 2 + r * (raise + hold + lower + 2);
@@ -1147,9 +1172,15 @@ void ClipBuilder::RaiseArms(const ActionSpec& spec) {
       if (spec.variant == 1) abduction = 1.5 * std::clamp(spec.amplitude, 0.8, 1.1);
       if (spec.variant == 2) {
         abduction = 0.25;
-        flexion = 2.9;
+        flexion = posture_.overhead_flexion;
       }
-      const ArmPose target = ArmFromAngles(body_, side, abduction, flexion, 0.97);
+      if (posture_.arm_raise_height != 1.0) {  // an acted style: the arm raised less (or more) high
+        flexion = std::min(3.0, flexion * posture_.arm_raise_height);
+        abduction = std::min(3.0, abduction * posture_.arm_raise_height);
+      }
+      abduction += posture_.arm_action_out;
+      ArmPose target = ArmFromAngles(body_, side, abduction, flexion, 0.97 * posture_.arm_action_reach);
+      if (posture_.arm_elbows_in > 0.0) target.pole = ElbowsIn(target.pole);
       for (int f = start; f <= end; ++f) {
         const double w = Envelope(f, start, end, raise);
         frames_[f].arm[side] = BlendArm(frames_[f].arm[side], target, w);

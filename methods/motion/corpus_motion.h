@@ -112,6 +112,18 @@ struct StancePosture {
   // rad, the hips and shoulders turned from the direction of travel while walking or running
   // (a crabbing gait; a capture rig's hip joints set asymmetrically reads the same).
   double travel_yaw = 0.0;
+  // An acted style (corpus realism 3): how raised and waving arms are held and how the arms
+  // swing in a gait. The defaults leave every clip as before.
+  double arm_raise_height = 1.0;  // times the raise angles and the waving hand's height over the shoulder
+  double arm_action_reach = 1.0;  // times the shoulder-wrist reach of raised and waving arms (< 1: elbows bent)
+  double arm_action_out = 0.0;    // rad, raised and waving arms held further out to the side
+  double gait_arm_swing = 1.0;    // times a gait's arm swing
+  double gait_arm_reach = 0.0;    // added to a jog's or run's arm reach (> 0: straighter elbows)
+  double arm_elbows_in = 0.0;     // 0-1, raised and waving arms' elbows turned down, close to the body
+  double walk_arm_reach = 0.0;    // added to a walk's arm reach (< 0: elbows bent while walking)
+  double wave_sway = 1.0;         // times the waving hand's side-to-side travel
+  double raise_hold = 1.0;        // times how long raised arms are held up
+  double overhead_flexion = 2.9;  // rad, arms raised overhead: how far forward-up (pi = straight up)
 };
 
 class ClipBuilder {
@@ -191,6 +203,8 @@ class ClipBuilder {
   void Kick(const ActionSpec& spec, bool side_kick);
   void Strikes(const ActionSpec& spec, const std::vector<int>& strikes, bool step_into_stance);
   void Wave(const ActionSpec& spec);
+  void StyleWavingHand(Side side, Vector3d* hand) const;
+  Vector3d ElbowsIn(const Vector3d& pole) const;         // an elbow hint turned down by arm_elbows_in  // StancePosture's acted style on a waving hand
   void RaiseArms(const ActionSpec& spec);
   void Clap(const ActionSpec& spec);
   void Bow(const ActionSpec& spec);

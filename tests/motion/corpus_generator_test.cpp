@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <numeric>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -43,6 +44,19 @@ const std::vector<CorpusClip>& RealismTwoSample() {
     options.seed = 11;
     options.threads = 2;
     options.realism = 2.0;
+    return GenerateCorpus(options);
+  }();
+  return clips;
+}
+
+// The same seed at realism 3 (acted styles named in the captions, rig posture per bone group).
+const std::vector<CorpusClip>& RealismThreeSample() {
+  static const std::vector<CorpusClip> clips = [] {
+    CorpusOptions options;
+    options.clips = 800;
+    options.seed = 11;
+    options.threads = 2;
+    options.realism = 3.0;
     return GenerateCorpus(options);
   }();
   return clips;
@@ -112,6 +126,7 @@ void ExpectKinematicallyClean(const std::vector<CorpusClip>& clips) {
 
 TEST(Corpus, ClipsAreKinematicallyClean) { ExpectKinematicallyClean(Sample()); }
 TEST(Corpus, RealismTwoClipsAreKinematicallyClean) { ExpectKinematicallyClean(RealismTwoSample()); }
+TEST(Corpus, RealismThreeClipsAreKinematicallyClean) { ExpectKinematicallyClean(RealismThreeSample()); }
 
 void ExpectBallisticFlights(const std::vector<CorpusClip>& clips) {
   int flights = 0, run_flights = 0, jump_flights = 0;
@@ -144,6 +159,79 @@ void ExpectBallisticFlights(const std::vector<CorpusClip>& clips) {
 
 TEST(Corpus, FlightPhasesAreBallistic) { ExpectBallisticFlights(Sample()); }
 TEST(Corpus, RealismTwoFlightPhasesAreBallistic) { ExpectBallisticFlights(RealismTwoSample()); }
+TEST(Corpus, RealismThreeFlightPhasesAreBallistic) { ExpectBallisticFlights(RealismThreeSample()); }
+
+TEST(Corpus, LevelsOneAndTwoKeepTheirClips) {
+  // The clips the committed evaluators were trained on (seed 0; evaluator_bandai2.ckpt: realism 1,
+  // the earlier evaluator_quick.ckpt: realism 2) must not change when a level is added above them.
+  // Frames and the sum of |coordinate| of four clips per level, as the generator made them when
+  // level 3 was added (checked then against those checkpoints' training records: all 3,200 train
+  // clips of each are the recorded ones).
+  const double expected[2][4][2] = {{{54, 1708.045760}, {54, 1285.720512}, {51, 1175.201880}, {188, 4298.840806}},
+                                     {{153, 3516.004661}, {120, 2701.705941}, {65, 5667.988976}, {58, 1436.281148}}};
+  for (int level = 1; level <= 2; ++level) {
+    CorpusOptions options;
+    options.realism = level;
+    for (int i = 0; i < 4; ++i) {
+      const JointPositions joints = GenerateCorpusClip(0, i * 7, options).joints;
+      const double sum = joints.cwiseAbs().sum();
+      EXPECT_EQ(joints.rows(), static_cast<int>(expected[level - 1][i][0])) << "realism " << level << " clip " << i * 7;
+      EXPECT_NEAR(sum, expected[level - 1][i][1], 1e-5) << "realism " << level << " clip " << i * 7;
+    }
+  }
+}
+
+TEST(Corpus, RealismThreeActsNamedStyles) {
+  // Level 3 keeps each clip's actions (it draws from its own stream), but for a turn after half the
+  // composites that start with a gait ahead; about 60% of the clips act a style that every one of
+  // their captions names, and the others name none.
+  std::map<std::string, int> styles;
+  std::map<std::string, std::vector<double>> stance;  // feet apart in the first frame, single standing actions
+  for (size_t i = 0; i < RealismThreeSample().size(); ++i) {
+    const CorpusClip& three = RealismThreeSample()[i];
+    const CorpusClip& two = RealismTwoSample()[i];
+    // (A clip too long for 10 s drops its last actions, and level 3 changes tempos and waves.)
+    for (size_t k = 0; k < std::min(three.actions.size(), two.actions.size()); ++k) {
+      if (k == 1 && three.actions[k].family == Family::kTurn) continue;
+      EXPECT_EQ(three.actions[k].family, two.actions[k].family) << three.id;
+    }
+    ++styles[three.style];
+    for (const TaggedCaption& caption : three.captions) {
+      const std::string text = CaptionText(caption);
+      if (three.style.empty()) {
+        for (const char* word : {"feminine", "masculine", "youthful", "young"}) {
+          EXPECT_EQ(text.find(word), std::string::npos) << three.id << ": " << text;
+        }
+      }
+      if (!three.style.empty()) {
+        const std::string word = three.style == "youthful" ? "young" : three.style;  // "like a young person"
+        EXPECT_TRUE(text.find(three.style) != std::string::npos || text.find(word) != std::string::npos)
+            << three.id << ": " << text;
+      }
+    }
+    if (three.actions.size() == 1 && (three.category == "wave" || three.category == "raise_arms" ||
+                                      three.category == "clap" || three.category == "look_around")) {
+      const JointPositions& j = three.joints;
+      stance[three.style].push_back((JointAt(j, 0, kLeftAnkle) - JointAt(j, 0, kRightAnkle)).norm());
+    }
+  }
+  for (const char* style : {"", "feminine", "masculine", "youthful"}) {
+    EXPECT_GT(styles[style], 100) << style;
+    EXPECT_GE(stance[style].size(), 3u) << style;
+  }
+  EXPECT_NEAR(1.0 - styles[""] / 800.0, 0.6, 0.06);
+  auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / std::max<size_t>(1, v.size()); };
+  // Bandai-2's styles stand as its train split does: feminine narrow, masculine and youthful wide.
+  EXPECT_LT(mean(stance["feminine"]), mean(stance[""]) - 0.04);
+  EXPECT_GT(mean(stance["masculine"]), mean(stance[""]) + 0.04);
+  EXPECT_GT(mean(stance["youthful"]), mean(stance[""]) + 0.03);
+  // Same seed, same clip.
+  CorpusOptions options;
+  options.realism = 3.0;
+  const CorpusClip a = GenerateCorpusClip(11, 5, options);
+  EXPECT_EQ(a.joints, RealismThreeSample()[5].joints);
+  EXPECT_EQ(a.style, RealismThreeSample()[5].style);
+}
 
 TEST(Corpus, RealismTwoKeepsLowerLevelsAndVariesTheStance) {
   // Level 2 draws its variation only above 1: a realism-1 clip is the default's, clip for clip.
