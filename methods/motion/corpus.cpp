@@ -328,15 +328,6 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     clip.actions.push_back(SampleAction(rng.Pick(grounded), rng));
   }
 
-  if (options.realism > 2.0 && clip.actions.size() > 1 && IsStraightGait({clip.actions.front()}) &&
-      clip.actions.front().direction == Direction::kForward &&
-      style_rng.Chance(0.5 * std::min(1.0, options.realism - 2.0))) {
-    // Half of the composites that start walking or running ahead turn next, as people do at the
-    // end of a walk (a random second action rarely is a turn).
-    ActionSpec turn = SampleAction(Family::kTurn, style_rng);
-    turn.angle_deg = style_rng.Chance(0.7) ? 90.0 : 180.0;
-    clip.actions[1] = turn;
-  }
   if (options.realism > 2.0) {  // waves as long as a captured one (Bandai-2's last about 6 s)
     for (ActionSpec& action : clip.actions) {
       if (action.family == Family::kWave || action.family == Family::kWaveBoth) action.count = style_rng.Int(2, 14);

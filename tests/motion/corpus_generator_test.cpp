@@ -182,9 +182,8 @@ TEST(Corpus, LevelsOneAndTwoKeepTheirClips) {
 }
 
 TEST(Corpus, RealismThreeActsNamedStyles) {
-  // Level 3 keeps each clip's actions (it draws from its own stream), but for a turn after half the
-  // composites that start with a gait ahead; about 60% of the clips act a style that every one of
-  // their captions names, and the others name none.
+  // Level 3 keeps each clip's actions (it draws from its own stream); about 60% of the clips act a
+  // style that every one of their captions names, and the others name none.
   std::map<std::string, int> styles;
   std::map<std::string, std::vector<double>> stance;  // feet apart in the first frame, single standing actions
   for (size_t i = 0; i < RealismThreeSample().size(); ++i) {
@@ -192,7 +191,6 @@ TEST(Corpus, RealismThreeActsNamedStyles) {
     const CorpusClip& two = RealismTwoSample()[i];
     // (A clip too long for 10 s drops its last actions, and level 3 changes tempos and waves.)
     for (size_t k = 0; k < std::min(three.actions.size(), two.actions.size()); ++k) {
-      if (k == 1 && three.actions[k].family == Family::kTurn) continue;
       EXPECT_EQ(three.actions[k].family, two.actions[k].family) << three.id;
     }
     ++styles[three.style];
