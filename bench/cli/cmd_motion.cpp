@@ -4,7 +4,7 @@
 // rfb motion check DIR [--skeleton auto|humanml3d|kit] [--max-errors N]
 //   validates a HumanML3D-layout dataset file by file (see RunMotionCheck); exit 0 clean,
 //   1 problems found, 2 DIR is not a readable dataset directory
-// rfb corpus make [--clips N] [--seed S] [--realism R (0-3)] [--threads T] --out DIR [--overwrite]
+// rfb corpus make [--clips N] [--seed S] [--realism R (0-4)] [--threads T] --out DIR [--overwrite]
 //   the embedded default synthetic text-motion corpus (methods/motion/corpus.h)
 // rfb motion policy-split DATASET --out DIR [--seed S] [--test-fraction F] [--every-take]
 //   the tracker's clip split (methods/motion/dataset.h MakePolicySplit: index-0 clips, no mirrors,
@@ -145,7 +145,7 @@ void RunCorpusMake(const CorpusArgs& args) {
   options.clips = args.clips;
   options.seed = args.seed;
   options.threads = args.threads;
-  if (!(args.realism >= 0.0 && args.realism <= 3.0)) ThrowInputError("--realism", 0, "expected a value from 0 to 3");
+  if (!(args.realism >= 0.0 && args.realism <= 4.0)) ThrowInputError("--realism", 0, "expected a value from 0 to 4");
   options.realism = args.realism;
   ProgressPrinter progress("corpus", "clips");
   const motion::CorpusSummary summary =
@@ -623,7 +623,7 @@ void AddMotionCommands(CLI::App& app) {
   make->add_option("--realism", corpus_args->realism,
                    "how far bodies and motions vary from the clean defaults (0 = HumanML3D proportions, still poses; "
                    "above 1 also the stance, arm carriage and gaits cut mid-stride; above 2 also acted styles named in the "
-                   "captions)")
+                   "captions; 4: level 3 with plain hanging arms kept)")
       ->capture_default_str();
   make->add_option("--threads", corpus_args->threads, "generation threads (output does not depend on it)")
       ->capture_default_str();

@@ -293,7 +293,8 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
     proportions.shoulder_posture = std::clamp(proportions.rig_posture + r * style_rng.Uniform(-0.5, 0.5), 0.0, 1.0);
     // Hanging arms carried as Bandai-2's train clips stand (hands about 0.17 m ahead of the pelvis,
     // elbows near 150 degrees), and raised arms held less straight and less high than the defaults.
-    proportions.arm_carry_flexion = r * style_rng.Uniform(0.1, 0.4);
+    // (Level 4: from straight down, so that plain bodies keep the hanging arms of levels 1 and 2.)
+    proportions.arm_carry_flexion = r * style_rng.Uniform(options.realism > 3.0 ? 0.0 : 0.1, 0.4);
     proportions.arm_carry_bend = r * style_rng.Uniform(0.0, 0.06);
     posture.arm_action_reach = 1.0 - r * style_rng.Uniform(0.0, 0.18);
     posture.overhead_flexion = 2.9 - r * style_rng.Uniform(0.0, 0.7);
@@ -305,7 +306,7 @@ CorpusClip GenerateCorpusClip(std::uint64_t seed, int index, const CorpusOptions
       style = DrawActedStyle(clip.style, style_rng, &posture);
       stance_width = style.stance_width * clip.body_scale;
       proportions.arm_hang_abduction += style.hang_abduction;
-      if (!style.hands_forward) proportions.arm_carry_flexion = 0.0;
+      if (!style.hands_forward && options.realism <= 3.0) proportions.arm_carry_flexion = 0.0;
       if (style.straight_arms) proportions.arm_carry_bend = 0.0;
       proportions.arm_hang_abduction = std::max(0.02, proportions.arm_hang_abduction);
     }

@@ -47,7 +47,9 @@ struct CorpusOptions {
   // feminine, masculine or youthful, each with the traits that Bandai-2's train split shows for
   // it (ActedStyleTraits in corpus.cpp: stance width, how high and how straight the arms rise and
   // wave, tempo, arm swing, trunk lean); and every clip's rig posture is drawn per bone group
-  // (spine, neck and head, shoulders) instead of one blend. Up to 2 a clip is as before.
+  // (spine, neck and head, shoulders) instead of one blend. Up to 2 a clip is as before. 4 (above
+  // 3): level 3 with the hanging arms' forward carriage drawn from 0 (straight down, as levels 1
+  // and 2 hang them) and the feminine clips' arms not forced straight down.
   double realism = 1.0;
   double composite_fraction = 0.35;
   // Splits (fractions of all clips; the rest is test).

@@ -127,6 +127,13 @@ void ExpectKinematicallyClean(const std::vector<CorpusClip>& clips) {
 TEST(Corpus, ClipsAreKinematicallyClean) { ExpectKinematicallyClean(Sample()); }
 TEST(Corpus, RealismTwoClipsAreKinematicallyClean) { ExpectKinematicallyClean(RealismTwoSample()); }
 TEST(Corpus, RealismThreeClipsAreKinematicallyClean) { ExpectKinematicallyClean(RealismThreeSample()); }
+TEST(Corpus, RealismFourClipsAreKinematicallyClean) {
+  CorpusOptions options;
+  options.clips = 300;
+  options.seed = 11;
+  options.realism = 4.0;
+  ExpectKinematicallyClean(GenerateCorpus(options));
+}
 
 void ExpectBallisticFlights(const std::vector<CorpusClip>& clips) {
   int flights = 0, run_flights = 0, jump_flights = 0;
