@@ -25,42 +25,25 @@ namespace {
 namespace fs = std::filesystem;
 using corpus::Family;
 
-const std::vector<CorpusClip>& Sample() {
-  static const std::vector<CorpusClip> clips = [] {
+// 800 clips of seed 11 at a realism level (1, the default; 2: stance posture, arm carriage,
+// gaits cut mid-stride; 3: acted styles named in the captions, rig posture per bone group), made
+// once per level.
+const std::vector<CorpusClip>& SampleAt(int realism) {
+  static std::map<int, std::vector<CorpusClip>> made;
+  auto it = made.find(realism);
+  if (it == made.end()) {
     CorpusOptions options;
     options.clips = 800;
     options.seed = 11;
     options.threads = 2;
-    return GenerateCorpus(options);
-  }();
-  return clips;
+    options.realism = realism;
+    it = made.emplace(realism, GenerateCorpus(options)).first;
+  }
+  return it->second;
 }
-
-// The same seed at realism 2 (stance posture, arm carriage, gaits cut mid-stride).
-const std::vector<CorpusClip>& RealismTwoSample() {
-  static const std::vector<CorpusClip> clips = [] {
-    CorpusOptions options;
-    options.clips = 800;
-    options.seed = 11;
-    options.threads = 2;
-    options.realism = 2.0;
-    return GenerateCorpus(options);
-  }();
-  return clips;
-}
-
-// The same seed at realism 3 (acted styles named in the captions, rig posture per bone group).
-const std::vector<CorpusClip>& RealismThreeSample() {
-  static const std::vector<CorpusClip> clips = [] {
-    CorpusOptions options;
-    options.clips = 800;
-    options.seed = 11;
-    options.threads = 2;
-    options.realism = 3.0;
-    return GenerateCorpus(options);
-  }();
-  return clips;
-}
+const std::vector<CorpusClip>& Sample() { return SampleAt(1); }
+const std::vector<CorpusClip>& RealismTwoSample() { return SampleAt(2); }
+const std::vector<CorpusClip>& RealismThreeSample() { return SampleAt(3); }
 
 constexpr int kFeet[4] = {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot};
 
