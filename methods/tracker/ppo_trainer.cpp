@@ -363,7 +363,7 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     std::ostringstream bytes;
     archive.save_to(bytes);
     training::SaveState(state_path, key, at, bytes.str());
-    // The warm-start file: a third of the state's size (no optimizer moments, environment or
+    // The warm-start file: far smaller than the state (no optimizer moments, environment or
     // log), small enough to commit with a snapshot; --init-from reads it like a state.
     torch::serialize::OutputArchive networks;
     write_networks(networks);
