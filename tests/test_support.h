@@ -18,6 +18,9 @@ std::optional<std::string> ExternalPath(const std::string& relative);
 // A fresh empty directory under the build tree, unique per test.
 std::string TempDir();
 
+// How many times `what` occurs in `text` (overlapping occurrences counted).
+int CountOccurrences(const std::string& text, const std::string& what);
+
 // Result of running the rfb CLI.
 struct CliResult {
   int exit_code = -1;

@@ -10,15 +10,10 @@
 
 #include "methods/motion/skeleton.h"
 #include "sim/util/error.h"
+#include "tests/test_support.h"
 
 namespace rfb::motion {
 namespace {
-
-int Count(const std::string& text, const std::string& what) {
-  int n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
 
 // The rest pose walking 1 m along +z over 21 frames.
 JointPositions WalkingRestPose() {
@@ -43,8 +38,8 @@ TEST(StickFigureSvg, OnePanelPerShownFrameWithEveryChainAndAHead) {
   const std::string svg = StickFigureFilmstripSvg(WalkingRestPose(), skeleton, options);
   EXPECT_EQ(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
-  EXPECT_EQ(Count(svg, "<polyline"), 5 * static_cast<int>(skeleton.kinematic_chains.size()));
-  EXPECT_EQ(Count(svg, "<circle"), 5) << "one head per panel";
+  EXPECT_EQ(test::CountOccurrences(svg, "<polyline"), 5 * static_cast<int>(skeleton.kinematic_chains.size()));
+  EXPECT_EQ(test::CountOccurrences(svg, "<circle"), 5) << "one head per panel";
   EXPECT_NE(svg.find("a person walks &lt;forward&gt; &amp; stops"), std::string::npos);
   EXPECT_NE(svg.find(">0.0 s<"), std::string::npos);
   EXPECT_NE(svg.find(">1.0 s<"), std::string::npos) << "the last panel shows frame 20 at 20 fps";
@@ -55,7 +50,7 @@ TEST(StickFigureSvg, OnePanelPerShownFrameWithEveryChainAndAHead) {
   EXPECT_NEAR(std::stod(m[1]), 75.0, 8.0) << "panel 0 centre (150 px panels)";
   EXPECT_LT(std::stod(m[2]), 24.0 + 150.0 - 0.2 * 150.0 / 2.4 - 1.2 * 150.0 / 2.4)
       << "the head is higher than 1.2 m above the ground";
-  EXPECT_EQ(Count(StickFigureFilmstripSvg(WalkingRestPose().topRows(3), skeleton), "<circle"), 3)
+  EXPECT_EQ(test::CountOccurrences(StickFigureFilmstripSvg(WalkingRestPose().topRows(3), skeleton), "<circle"), 3)
       << "no more panels than frames";
 }
 

@@ -15,12 +15,6 @@
 namespace rfb::training {
 namespace {
 
-int Count(const std::string& text, const std::string& what) {
-  int n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
-
 TEST(TrainingCurves, ALongSeriesGetsItsRunningMeanAShortOneOnlyItsLine) {
   const std::string dir = test::TempDir();
   std::vector<double> x, noisy, flat;
@@ -31,16 +25,16 @@ TEST(TrainingCurves, ALongSeriesGetsItsRunningMeanAShortOneOnlyItsLine) {
   }
   WriteTrainingCurvesSvg(dir + "/long.svg", "t", "iteration", x, {{"noisy", noisy}, {"flat", flat}});
   const std::string long_svg = ReadFileToString(dir + "/long.svg");
-  EXPECT_EQ(Count(long_svg, "mean of 20"), 2);
+  EXPECT_EQ(test::CountOccurrences(long_svg, "mean of 20"), 2);
   // noisy: raw + mean; flat: its raw line split by the gap, its mean not (a window needs only
   // one finite value).
-  EXPECT_EQ(Count(long_svg, "<polyline"), 2 + 3);
+  EXPECT_EQ(test::CountOccurrences(long_svg, "<polyline"), 2 + 3);
   EXPECT_NE(long_svg.find("last 2"), std::string::npos);
 
   const std::vector<double> short_x = {1, 2, 3};
   WriteTrainingCurvesSvg(dir + "/short.svg", "t", "epoch", short_x, {{"loss", {3.0, 2.0, 1.5}}});
   const std::string short_svg = ReadFileToString(dir + "/short.svg");
-  EXPECT_EQ(Count(short_svg, "<polyline"), 1);
+  EXPECT_EQ(test::CountOccurrences(short_svg, "<polyline"), 1);
   EXPECT_EQ(short_svg.find("mean of"), std::string::npos);
   EXPECT_NE(short_svg.find("last 1.5"), std::string::npos);
 
