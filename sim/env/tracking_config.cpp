@@ -96,6 +96,23 @@ std::vector<RewardTermConfig> ReadRewardTerms(TomlTableReader& top, const std::s
   return terms;
 }
 
+// The [[termination]] tables of `top`.
+std::vector<TerminationTermConfig> ReadTerminationTerms(TomlTableReader& top, const std::string& path,
+                                                        std::map<std::string, std::string>* where) {
+  std::vector<TerminationTermConfig> terms;
+  const std::vector<const toml::table*> terminations = TablesOf(top, "termination");
+  for (size_t i = 0; i < terminations.size(); ++i) {
+    TomlTableReader r(*terminations[i], path, "termination[" + std::to_string(i) + "]", where);
+    TerminationTermConfig term;
+    std::string name;
+    r.String("term", &name);
+    const TerminationTermDefinition* d = FindTerminationTerm(name);
+    term.term = ReadTerm(r, *terminations[i], {}, d ? &d->parameters : nullptr, TerminationTermNames(), d != nullptr, &term.parameters, &term.where);
+    terms.push_back(std::move(term));
+  }
+  return terms;
+}
+
 }  // namespace
 
 TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path, const std::vector<std::string>& other_tables) {
@@ -173,16 +190,7 @@ TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::str
   c.rewards = ReadRewardTerms(top, path, &c.where);
   if (c.rewards.empty()) throw InputError(path + ": key 'reward': expected at least one [[reward]] term");
 
-  const std::vector<const toml::table*> terminations = TablesOf(top, "termination");
-  for (size_t i = 0; i < terminations.size(); ++i) {
-    TomlTableReader r(*terminations[i], path, "termination[" + std::to_string(i) + "]", &c.where);
-    TerminationTermConfig term;
-    std::string name;
-    r.String("term", &name);
-    const TerminationTermDefinition* d = FindTerminationTerm(name);
-    term.term = ReadTerm(r, *terminations[i], {}, d ? &d->parameters : nullptr, TerminationTermNames(), d != nullptr, &term.parameters, &term.where);
-    c.terminations.push_back(std::move(term));
-  }
+  c.terminations = ReadTerminationTerms(top, path, &c.where);
 
   const std::vector<const toml::table*> events = TablesOf(top, "event");
   for (size_t i = 0; i < events.size(); ++i) {
@@ -239,9 +247,11 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
     top.String("environment", &environment);
     for (const std::string& other : other_tables) top.Get(other);
     std::vector<RewardTermConfig> added = ReadRewardTerms(top, path, nullptr);  // each term keeps its own file:line
+    std::vector<TerminationTermConfig> added_terminations = ReadTerminationTerms(top, path, nullptr);
     std::vector<std::string> known = other_tables;
     known.push_back("environment");
     known.push_back("reward");
+    known.push_back("termination");
     top.RejectUnknown(known);
     const fs::path file = !environment_file.empty()           ? fs::path(environment_file)
                           : fs::path(environment).is_absolute() ? fs::path(environment)
@@ -253,6 +263,13 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
         if (existing.term == term.term)
           throw InputError(term.where + ": reward '" + term.term + "' is already a term of the environment " + c.file);
       c.rewards.push_back(std::move(term));
+    }
+    // Termination terms it adds (e.g. PHC's body_position_error, the benchmark's failure rule).
+    for (TerminationTermConfig& term : added_terminations) {
+      for (const TerminationTermConfig& existing : c.terminations)
+        if (existing.term == term.term)
+          throw InputError(term.where + ": termination '" + term.term + "' is already a term of the environment " + c.file);
+      c.terminations.push_back(std::move(term));
     }
     return c;
   }

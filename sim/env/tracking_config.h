@@ -21,8 +21,9 @@
 //   [[event]]        term, mode ("startup" | "reset" | "interval"), interval_s = [min, max]
 //                    (interval events), parameters
 // A training config may instead name the environment file: environment = "g1_tracking.toml"
-// (relative to it), beside its own tables, and add [[reward]] terms to the environment's (e.g.
-// PP-Opt's plausibility terms; a term the environment already has is an error). Every error is an InputError "file:LINE: key '...':
+// (relative to it), beside its own tables, and add [[reward]] and [[termination]] terms to the
+// environment's (e.g. PP-Opt's plausibility terms, PHC's body_position_error; a term the
+// environment already has is an error). Every error is an InputError "file:LINE: key '...':
 // expected ...".
 #pragma once
 
@@ -89,7 +90,8 @@ struct TrackingEnvConfig {
 TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path,
                                          const std::vector<std::string>& other_tables = {});
 // `environment_file`, when given, replaces the environment the file names (or is, for a file
-// holding the environment's tables); a training config's added [[reward]] terms still apply.
+// holding the environment's tables); a training config's added [[reward]] and [[termination]]
+// terms still apply.
 TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vector<std::string>& other_tables = {},
                                         const std::string& environment_file = "");
 

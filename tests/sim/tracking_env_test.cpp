@@ -101,12 +101,24 @@ TEST(TrackingConfig, ATrainingConfigMayNameItsEnvironmentFile) {
   // but not one the environment already has.
   const std::string dir = test::TempDir();
   const std::string env = test::SourcePath("data/tracker/g1_tracking.toml");
-  std::ofstream(dir + "/added.toml") << "environment = \"" << env << "\"\n[ppo]\n[[reward]]\nterm = \"alive\"\nweight = 0.5\n";
+  std::ofstream(dir + "/added.toml") << "environment = \"" << env << "\"\n[ppo]\n[[reward]]\nterm = \"alive\"\nweight = 0.5\n"
+                                     << "[[termination]]\nterm = \"body_position_error\"\nthreshold = 0.4\n";
   for (const std::string& replacement : {std::string(), env}) {
     const TrackingEnvConfig added = LoadTrackingEnvConfig(dir + "/added.toml", {"ppo"}, replacement);
     ASSERT_EQ(added.rewards.size(), 10u);
     EXPECT_EQ(added.rewards.back().term, "alive");
     EXPECT_EQ(added.rewards.back().weight, 0.5);
+    ASSERT_EQ(added.terminations.size(), 4u);
+    EXPECT_EQ(added.terminations.back().term, "body_position_error");
+    EXPECT_EQ(added.terminations.back().parameters.at("threshold"), 0.4);
+  }
+  std::ofstream(dir + "/twice_termination.toml") << "environment = \"" << env << "\"\n[[termination]]\nterm = \"anchor_height\"\n";
+  try {
+    LoadTrackingEnvConfig(dir + "/twice_termination.toml");
+    ADD_FAILURE() << "accepted a termination term the environment has";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("twice_termination.toml:2: key 'termination[0].term'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("already a term of the environment"), std::string::npos) << e.what();
   }
   std::ofstream(dir + "/twice.toml") << "environment = \"" << env << "\"\n[[reward]]\nterm = \"body_pos\"\nweight = 2.0\n";
   try {
