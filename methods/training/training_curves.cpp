@@ -7,6 +7,7 @@
 
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "sim/util/xml_text.h"
 
 namespace rfb::training {
 namespace {
@@ -16,17 +17,6 @@ std::string Number(double v) {
   const double a = std::abs(v);
   std::snprintf(buffer, sizeof(buffer), (a != 0.0 && (a < 1e-3 || a >= 1e5)) ? "%.3g" : "%.4g", v);
   return buffer;
-}
-
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
-  }
-  return out;
 }
 
 }  // namespace
@@ -45,7 +35,7 @@ void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, c
   svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height << "\" viewBox=\"0 0 " << width
       << " " << height << "\" font-family=\"sans-serif\">\n";
   svg << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  svg << "<text x=\"10\" y=\"22\" font-size=\"16\" font-weight=\"bold\">" << Escape(title) << "</text>\n";
+  svg << "<text x=\"10\" y=\"22\" font-size=\"16\" font-weight=\"bold\">" << EscapeXml(title) << "</text>\n";
   double x_min = x.empty() ? 0.0 : *std::min_element(x.begin(), x.end());
   double x_max = x.empty() ? 1.0 : *std::max_element(x.begin(), x.end());
   if (!(x_max > x_min)) x_max = x_min + 1.0;
@@ -66,7 +56,7 @@ void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, c
       hi += pad;
     }
     svg << "<g transform=\"translate(" << ox << "," << oy << ")\">\n";
-    svg << "<text x=\"" << margin_l << "\" y=\"18\" font-size=\"13\">" << Escape(s.name) << "</text>\n";
+    svg << "<text x=\"" << margin_l << "\" y=\"18\" font-size=\"13\">" << EscapeXml(s.name) << "</text>\n";
     svg << "<rect x=\"" << margin_l << "\" y=\"" << margin_t << "\" width=\"" << pw << "\" height=\"" << ph
         << "\" fill=\"none\" stroke=\"#999\"/>\n";
     svg << "<text x=\"" << margin_l - 4 << "\" y=\"" << margin_t + 10 << "\" font-size=\"10\" text-anchor=\"end\">" << Number(hi) << "</text>\n";
@@ -75,7 +65,7 @@ void WriteTrainingCurvesSvg(const std::string& path, const std::string& title, c
     svg << "<text x=\"" << margin_l + pw << "\" y=\"" << margin_t + ph + 14 << "\" font-size=\"10\" text-anchor=\"end\">" << Number(x_max)
         << "</text>\n";
     svg << "<text x=\"" << margin_l + pw / 2 << "\" y=\"" << margin_t + ph + 28 << "\" font-size=\"10\" text-anchor=\"middle\">"
-        << Escape(x_label) << "</text>\n";
+        << EscapeXml(x_label) << "</text>\n";
     // A long noisy series (PPO's per-iteration numbers) reads better as its running mean over
     // the raw values drawn faintly behind it.
     const int window = x.size() > 200 ? static_cast<int>(x.size() / 50) : 1;

@@ -7,8 +7,10 @@
 //     a tracker's deploy file (sim/env/tracking_config.h; `rfb track train` writes it): the
 //     policy follows the reference clip once from its first frame in the tracking environment it
 //     trained in (the code path of training and `rfb track eval`); writes DIR/executed.npz (the
-//     executed motion as an mjlab motion file, replayable as a reference) and DIR/summary.json
-//     (the tracking metrics); exit 1 when the clip is not tracked to its end (PHC rule).
+//     executed motion as an mjlab motion file, replayable as a reference), DIR/summary.json
+//     (the tracking metrics) and DIR/preview.svg (reference and executed motion side by side:
+//     methods/retarget/reference_preview_svg.h); exit 1 when the clip is not tracked to its end
+//     (PHC rule).
 // rfb policy make-example --kind mlp|gru|lstm|gru-explicit --out FILE.pt
 //                         (--deploy DEPLOY.toml | --obs N --act M) [--hidden H] [--seed S] [--output-gain G]
 //     a TorchScript policy built in C++ with no outside weights (methods/tracker/torchscript_policy.h).
@@ -24,6 +26,7 @@
 #include "bench/cli/commands.h"
 #include "methods/ppopt/plausibility_rewards.h"
 #include "methods/retarget/reference_library.h"
+#include "methods/retarget/reference_preview_svg.h"
 #include "methods/tracker/policy_rollout_io.h"
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/tracker/tracking_evaluation.h"
@@ -79,8 +82,8 @@ void RunTrackingPolicy(const RunArgs& args) {
   const std::string reference_file = args.reference.empty() ? deploy.reference_file : args.reference;
   if (reference_file.empty()) throw InputError(args.deploy + ": key 'reference': expected the clip to follow (or pass --reference CLIP.npz)");
   const sim::RobotModel model = sim::LoadMjcf(deploy.environment.model_file);
-  sim::ReferenceClip clip = retarget::LoadReferenceNpz(reference_file, model);
-  const std::string clip_name = clip.name;
+  const sim::ReferenceClip reference_clip = retarget::LoadReferenceNpz(reference_file, model);
+  const std::string clip_name = reference_clip.name;
   tracker::TrackingEvalOptions options;
   options.engine = sim::ParseEngine(args.engine);
   options.sim_dt = args.sim_dt;
@@ -90,15 +93,21 @@ void RunTrackingPolicy(const RunArgs& args) {
   tracker::TorchPolicyOptions policy_options;
   policy_options.threads = args.threads;
   const tracker::TrackingEvalResult result = tracker::EvaluateTracker(
-      deploy.environment, model, {std::move(clip)}, [&] { return std::make_unique<tracker::TorchScriptPolicy>(policy_file, policy_options); },
+      deploy.environment, model, {reference_clip}, [&] { return std::make_unique<tracker::TorchScriptPolicy>(policy_file, policy_options); },
       options);
   const double control_dt = result.sim_dt * result.decimation;
   sim::ReferenceClip executed = sim::ReferenceClipFromQpos(model, result.qpos[0], 1.0 / control_dt, clip_name);
   fs::create_directories(args.out);
   const std::string executed_path = (fs::path(args.out) / "executed.npz").string();
   const std::string summary_path = (fs::path(args.out) / "summary.json").string();
+  const std::string preview_path = (fs::path(args.out) / "preview.svg").string();
   retarget::WriteReferenceClipNpz(executed_path, executed);
   WriteFileAtomically(summary_path, tracker::TrackingEvalJson(result, policy_file));
+  retarget::ReferencePreviewOptions preview;
+  preview.title = clip_name + ": " + fs::path(policy_file).filename().string() + " in " + sim::ToString(result.engine);
+  preview.error_bodies = deploy.environment.tracked_bodies;
+  preview.end_label = result.end_reasons[0];
+  WriteFileAtomically(preview_path, retarget::ReferencePreviewSvg(model, reference_clip, executed, preview));
   const metrics::TrackingMetrics& m = result.metrics[0];
   std::printf("policy run: %s at dt %g s x %d: clip %s, %d of %d frames, %s (%s); E_mpjpe %.4f rad, E_mpkpe %.4f m; "
               "feet Penetrate %.2f / Float %.2f / Skate %.2f mm\n",
@@ -106,7 +115,7 @@ void RunTrackingPolicy(const RunArgs& args) {
               static_cast<int>(result.episodes[0].sim_joints.rows()), result.episodes[0].reference_frames,
               m.success ? "tracked" : "failed", result.end_reasons[0].c_str(), m.e_mpjpe_rad, m.e_mpkpe_m,
               result.artifacts[0].penetrate_mm, result.artifacts[0].float_mm, result.artifacts[0].skate_mm);
-  std::printf("policy run: wrote %s and %s\n", executed_path.c_str(), summary_path.c_str());
+  std::printf("policy run: wrote %s, %s and %s\n", executed_path.c_str(), summary_path.c_str(), preview_path.c_str());
   if (!m.success) SetExitCode(1);
 }
 
