@@ -107,10 +107,25 @@ TEST(TrackerDeploy, PolicyRunFollowsTheReferenceAndWritesTheExecutedMotion) {
   std::ifstream summary(dir + "/short/summary.json");
   const std::string json((std::istreambuf_iterator<char>(summary)), std::istreambuf_iterator<char>());
   EXPECT_NE(json.find("\"success\": true"), std::string::npos);
+  std::ifstream preview(dir + "/short/preview.svg");
+  const std::string svg((std::istreambuf_iterator<char>(preview)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find("ended 0.30 s: clip_end"), std::string::npos);
 
   const test::CliResult fell = test::RunCli("policy run " + deploy + " --reference " + long_clip + " --out " + dir + "/long");
   EXPECT_EQ(fell.exit_code, 1) << fell.output;
   EXPECT_NE(fell.output.find("failed"), std::string::npos) << fell.output;
+
+  // `rfb track eval --previews 1` draws the first clip of each category (both are "stand").
+  const test::CliResult eval = test::RunCli("track eval --policy zero --config " + test::SourcePath("data/tracker/g1_tracking.toml") +
+                                            " --refs " + dir + " --out " + dir + "/eval --previews 1 --threads 1");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("(1 pictures)"), std::string::npos) << eval.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/eval/previews/long.svg")) << eval.output;  // clips load in name order
+  const test::CliResult no_out =
+      test::RunCli("track eval --policy zero --config " + test::SourcePath("data/tracker/g1_tracking.toml") + " --refs " + dir + " --previews 1");
+  EXPECT_EQ(no_out.exit_code, 2) << no_out.output;
+  EXPECT_NE(no_out.output.find("--previews"), std::string::npos) << no_out.output;
 
   if (sim::EngineAvailable(sim::Engine::kMuJoCo)) {
     const test::CliResult mj = test::RunCli("policy run " + deploy + " --engine mujoco --sim-dt 0.002 --out " + dir + "/mj");

@@ -7,24 +7,29 @@
 //   resumes exactly. --iterations overrides ppo.iterations (a larger number trains on); --refs
 //   replaces the config's [references] (every clip of DIR); --environment the environment file.
 // rfb track eval --policy P --config C [--refs DIR] [--ids a,b] [--categories F] [--engine bullet|mujoco]
-//     [--sim-dt S] [--out DIR] [--threads T]
+//     [--sim-dt S] [--out DIR [--previews K]] [--threads T]
 //   plays every reference clip once from its first frame with the TorchScript policy P in the
 //   environment of C (no noise, pushes or randomisation) and prints success, E_mpjpe, E_mpkpe and
 //   the other tracking metrics, over all clips, the successful ones and per category; --out
-//   writes eval.json and eval.md. The clips: --refs, else the config's [references] table.
+//   writes eval.json and eval.md, and with --previews K a picture of each of the first K clips
+//   of every category (DIR/previews/<clip>.svg, methods/retarget/reference_preview_svg.h). The
+//   clips: --refs, else the config's [references] table.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "bench/cli/commands.h"
 #include "bench/cli/torch/training_cli.h"
 #include "methods/ppopt/plausibility_rewards.h"
 #include "methods/retarget/reference_library.h"
+#include "methods/retarget/reference_preview_svg.h"
 #include "methods/tracker/ppo_trainer.h"
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/tracker/tracking_evaluation.h"
 #include "sim/util/atomic_file.h"
+#include "sim/env/reference_clip.h"
 #include "sim/env/tracking_config.h"
 #include "sim/mjcf/mjcf_importer.h"
 #include "sim/util/error.h"
@@ -113,6 +118,7 @@ struct EvalArgs {
   std::string policy, config, refs, ids, categories, engine = "bullet", out;
   double sim_dt = 0.0;
   int threads = 2;
+  int previews = 0;  // preview pictures of the first clips of each category
 };
 
 void RunEval(const EvalArgs& args) {
@@ -127,10 +133,17 @@ void RunEval(const EvalArgs& args) {
   }
   std::vector<sim::ReferenceClip> clips = args.refs.empty() ? retarget::LoadReferencesFromConfig(args.config, model)
                                                             : retarget::LoadReferenceLibrary(args.refs, model, ids, args.categories);
+  if (args.previews > 0 && args.out.empty()) throw InputError("--previews: the pictures go to --out DIR/previews: give --out");
+  // The clips to draw: the first `previews` of each category, kept before the evaluation takes the clips.
+  std::vector<std::pair<size_t, sim::ReferenceClip>> previewed;
+  std::map<std::string, int> per_category;
+  for (size_t c = 0; c < clips.size() && args.previews > 0; ++c)
+    if (per_category[clips[c].category]++ < args.previews) previewed.emplace_back(c, clips[c]);
   tracker::TrackingEvalOptions options;
   options.engine = sim::ParseEngine(args.engine);
   options.sim_dt = args.sim_dt;
   options.threads = args.threads;
+  options.record_qpos = !previewed.empty();
   options.progress = [](int done, int total) {
     if (done == total || done % std::max(1, total / 10) == 0) std::fprintf(stderr, "track eval: %d/%d clips\n", done, total);
   };
@@ -150,6 +163,22 @@ void RunEval(const EvalArgs& args) {
     WriteFileAtomically((fs::path(args.out) / "eval.json").string(), tracker::TrackingEvalJson(result, args.policy));
     WriteFileAtomically((fs::path(args.out) / "eval.md").string(), md);
     std::printf("-> %s/eval.json, eval.md\n", args.out.c_str());
+  }
+  if (!previewed.empty()) {
+    const fs::path folder = fs::path(args.out) / "previews";
+    fs::create_directories(folder);
+    for (const auto& [index, reference] : previewed) {
+      const sim::ReferenceClip executed =
+          sim::ReferenceClipFromQpos(model, result.qpos[index], 1.0 / (result.sim_dt * result.decimation), reference.name);
+      retarget::ReferencePreviewOptions preview;
+      preview.title = reference.name + (reference.category.empty() ? "" : " (" + reference.category + ")") + ": " +
+                      fs::path(args.policy).filename().string() + " in " + sim::ToString(result.engine) +
+                      (result.metrics[index].success ? ", tracked" : ", failed");
+      preview.error_bodies = env.tracked_bodies;
+      preview.end_label = result.end_reasons[index];
+      WriteFileAtomically((folder / (reference.name + ".svg")).string(), retarget::ReferencePreviewSvg(model, reference, executed, preview));
+    }
+    std::printf("-> %s (%zu pictures)\n", folder.string().c_str(), previewed.size());
   }
 }
 
@@ -182,6 +211,8 @@ void AddTrackCommands(CLI::App& app) {
   e->add_option("--sim-dt", eval.sim_dt, "simulation step (s); the control step stays the config's (e.g. 0.002 -> decimation 10)");
   e->add_option("--threads", eval.threads, "threads stepping the worlds")->capture_default_str();
   e->add_option("--out", eval.out, "folder for eval.json and eval.md");
+  e->add_option("--previews", eval.previews, "also draw the first K clips of each category: --out/previews/<clip>.svg (reference vs executed)")
+      ->capture_default_str();
   e->callback([] { RunEval(eval); });
 }
 
