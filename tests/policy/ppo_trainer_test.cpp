@@ -9,6 +9,7 @@
 #include <fstream>
 #include <numbers>
 
+#include "methods/ppopt/plausibility_rewards.h"
 #include "methods/retarget/reference_library.h"
 #include "methods/tracker/ppo_trainer.h"
 #include "methods/tracker/torchscript_policy.h"
@@ -155,6 +156,21 @@ TEST(PpoTrainer, BadPpoEntriesNameTheLine) {
   }
   std::ofstream(path) << "[ppo]\nlearning_rat = 1e-3\n";
   EXPECT_THROW(LoadPpoConfig(path), InputError);
+}
+
+// Every committed training config reads: its environment (with the terms it adds) and [ppo].
+TEST(PpoTrainer, EveryCommittedTrainingConfigLoads) {
+  ppopt::RegisterPlausibilityRewardTerms();  // the PP-Opt configs add its reward terms
+  int configs = 0;
+  for (const auto& entry : fs::directory_iterator(test::SourcePath("data/tracker"))) {
+    if (entry.path().extension() != ".toml" || entry.path().filename() == "g1_tracking.toml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(entry.path().string(), {"ppo", "references"});
+    EXPECT_FALSE(env.rewards.empty());
+    EXPECT_GE(LoadPpoConfig(entry.path().string()).iterations, 1);
+    ++configs;
+  }
+  EXPECT_GE(configs, 9);
 }
 
 }  // namespace
