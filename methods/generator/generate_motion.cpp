@@ -69,7 +69,7 @@ GenerateSummary GenerateMotions(const MotionGenerator& generator, const Generate
     requests.push_back(r);
     char id[16];
     std::snprintf(id, sizeof(id), "%03d", k);
-    summary.samples.push_back({id, r.rows, r.rows * kFramesPerLatent, r.noise_seed});
+    summary.samples.push_back({id, generator.LatentTokens(r.rows), r.rows * kFramesPerLatent, r.noise_seed});
   }
   auto start = std::chrono::steady_clock::now();
   const std::vector<Eigen::MatrixXd> latents = generator.Sample(requests, options.sampling);
@@ -88,7 +88,7 @@ GenerateSummary GenerateMotions(const MotionGenerator& generator, const Generate
   try {
     for (size_t k = 0; k < latents.size(); ++k) {
       const GeneratedSample& s = summary.samples[k];
-      const motion::Features features = generator.vae().Decode(latents[k]);
+      const motion::Features features = generator.Decode(latents[k], requests[k].rows);
       const motion::JointPositions joints = motion::JointsFromFeatures(features, s.id);
       WriteSampleFiles(stage, s.id, features, joints, latents[k], caption_line, *skeleton);
       motion::FilmstripOptions film;
@@ -277,7 +277,7 @@ SplitGenerateSummary GenerateForSplit(const MotionGenerator& generator, const mo
     const std::vector<Eigen::MatrixXd> latents = generator.Sample(requests, options.sampling);
     for (size_t i = first; i < last; ++i) {
       const SplitSample& s = samples[i];
-      const motion::Features features = generator.vae().Decode(latents[i - first]);
+      const motion::Features features = generator.Decode(latents[i - first], s.request.rows);
       if (s.features_only) {
         motion::WriteNpy(SampleFile(partial, s).string(), motion::NpyFromMatrix(features, motion::NpyDType::kFloat32));
         continue;
@@ -297,7 +297,8 @@ SplitGenerateSummary GenerateForSplit(const MotionGenerator& generator, const mo
     draws.push_back({{"dir", s.dir.string()},
                      {"id", s.file_id},
                      {"caption", s.caption},
-                     {"latent_rows", s.request.rows},
+                     {"latent_rows", generator.LatentTokens(s.request.rows)},
+                     {"frames", s.request.rows * kFramesPerLatent},
                      {"noise_seed", HashText(s.request.noise_seed)}});
   }
   nlohmann::json manifest = settings;

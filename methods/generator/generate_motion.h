@@ -2,10 +2,11 @@
 // generator and writes them, with everything needed to use and to look at them, to a directory
 // that appears complete or not at all (a staging directory renamed into place):
 //
-//   DIR/new_joint_vecs/<id>.npy  decoded HumanML3D features, (4 rows per latent) x 263, float32
+//   DIR/new_joint_vecs/<id>.npy  decoded HumanML3D features, frames x 263, float32
 //   DIR/new_joints/<id>.npy      joints recovered from them (motion::JointsFromFeatures), frames x 22 x 3
-//   DIR/latents/<id>.npy         the sampled latent sequence, rows x 64, float32 (one row per 4
-//                                frames: what the latent-driven policy reads)
+//   DIR/latents/<id>.npy         the sampled latents, float32: a temporal MG's sequence, frames/4
+//                                x 64 (one row per 4 frames: what the latent-driven policy reads);
+//                                a global MG's N x 256 tokens for the whole motion (MLD: 1 x 256)
 //   DIR/texts/<id>.txt           the text as a HumanML3D caption line (caption#word/POS ...#0.0#0.0)
 //   DIR/filmstrip/<id>.svg       the stick figure, side view (motion/stick_figure_svg.h)
 //   DIR/manifest.json            text, words, unknown words, seed, checkpoint, sampling settings,
@@ -39,8 +40,8 @@ struct GenerateOptions {
 
 struct GeneratedSample {
   std::string id;
-  int latent_rows = 0;
-  int frames = 0;  // feature rows (4 per latent row)
+  int latent_rows = 0;  // rows of the latents (temporal: frames / 4; global: the VAE's N tokens)
+  int frames = 0;       // feature rows
   std::uint64_t noise_seed = 0;
 };
 

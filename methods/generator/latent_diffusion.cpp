@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -36,6 +37,9 @@ using torch_support::RowsToTensor;
 using torch_support::VectorFromTensor;
 
 constexpr std::int64_t kCheckpointFormat = 1;
+// The longest training caption range after the cut to a multiple of 4 (kMaxClipFrames - 1 = 199
+// rows -> 196): the window a global VAE needs to give every training caption one latent set.
+constexpr int kLongestGlobalFrames = (kMaxClipFrames - 1) / kFramesPerLatent * kFramesPerLatent;
 constexpr const char* kCheckpointKind = "motion_generator";
 
 // Sinusoidal embedding of diffusion timesteps: t (B) -> (B, d), [sin(t f_i), cos(t f_i)] with
@@ -290,7 +294,7 @@ struct TrainingCaption {
 struct TrainingSet {
   std::vector<torch::Tensor> sequences;  // the VAE's latent means (rows x latent, float), raw units
   std::vector<std::vector<TrainingCaption>> clips;
-  std::vector<int> rows;  // latent rows of every caption
+  std::vector<int> rows;  // length of every caption, rows of 4 frames
   std::vector<std::uint64_t> clip_hashes;
   int skipped_clips = 0;
   int captions = 0;
@@ -325,7 +329,7 @@ TrainingSet BuildTrainingSet(const motion::Dataset& dataset, const std::vector<s
       }
       TrainingCaption tc{it->second,
                          EmbedCaption(caption.text, vectors, dataset.root + "/texts/" + id + ".txt").vectors};
-      set.rows.push_back(static_cast<int>(set.sequences[static_cast<size_t>(it->second)].size(0)));
+      set.rows.push_back((end - begin) / kFramesPerLatent);  // = a temporal VAE's latent rows of the range
       captions.push_back(std::move(tc));
     }
     if (captions.empty()) {
@@ -543,8 +547,33 @@ int MotionGenerator::RowsForSeconds(double seconds) {
 }
 
 Eigen::MatrixXd MotionGenerator::InitialNoise(int rows, std::uint64_t noise_seed) const {
+  CheckRows(rows);
+  return MatrixFromTensor(NoiseRows(LatentTokens(rows), impl_->header.latent_dim, noise_seed));
+}
+
+bool MotionGenerator::global() const { return impl_->vae->config().global(); }
+int MotionGenerator::LatentTokens(int rows) const { return global() ? impl_->vae->config().global_tokens : rows; }
+int MotionGenerator::max_rows() const {
+  return global() ? impl_->vae->window() / kFramesPerLatent : std::numeric_limits<int>::max();
+}
+
+void MotionGenerator::CheckRows(int rows) const {
   if (rows < 1) ThrowInputError("length", 0, "expected at least one latent row (4 frames)");
-  return MatrixFromTensor(NoiseRows(rows, impl_->header.latent_dim, noise_seed));
+  if (rows > max_rows()) {
+    ThrowInputError("length", 0,
+                    "a global-latent generator makes at most " + std::to_string(max_rows() * kFramesPerLatent) +
+                        " frames (its VAE's window), asked for " + std::to_string(rows * kFramesPerLatent));
+  }
+}
+
+motion::Features MotionGenerator::Decode(const Eigen::MatrixXd& latents, int rows) const {
+  CheckRows(rows);
+  if (latents.rows() != LatentTokens(rows)) {
+    ThrowInputError("latents", 0,
+                    "expected " + std::to_string(LatentTokens(rows)) + " latent rows for " +
+                        std::to_string(rows * kFramesPerLatent) + " frames, got " + std::to_string(latents.rows()));
+  }
+  return impl_->vae->Decode(latents, global() ? rows * kFramesPerLatent : 0);
 }
 
 int MotionGenerator::DrawRows(std::uint64_t seed) const {
@@ -596,8 +625,10 @@ DiffusionTrainSummary MotionGenerator::Train(const motion::Dataset& dataset, con
   Header header;
   header.vae_bytes = ReadFileToString(vae_checkpoint);
   const MotionVae vae = MotionVae::FromCheckpointBytes(header.vae_bytes, vae_checkpoint);
-  if (vae.config().global()) {
-    ThrowInputError(vae_checkpoint, 0, "a global-latent VAE: the generator's sampler and decoding work on the temporal latent only");
+  if (vae.config().global() && vae.window() < kLongestGlobalFrames) {
+    ThrowInputError(vae_checkpoint, 0,
+                    "a global-latent VAE of window " + std::to_string(vae.window()) + " frames: the generator needs one latent set "
+                    "per training caption (up to " + std::to_string(kLongestGlobalFrames) + " frames; train-vae --window 196)");
   }
   DiffusionTrainSummary summary;
   const TrainingSet set = BuildTrainingSet(dataset, split->second, vae, vectors);
@@ -683,9 +714,7 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
     ThrowInputError("--steps", 0, "expected 1 to 500 DDIM steps");
   if (!std::isfinite(options.guidance)) ThrowInputError("--guidance", 0, "expected a finite guidance scale");
   if (options.max_batch < 1) ThrowInputError("--batch", 0, "expected a sampling batch of at least 1");
-  for (const SampleRequest& r : requests) {
-    if (r.rows < 1) ThrowInputError("length", 0, "expected at least one latent row (4 frames)");
-  }
+  for (const SampleRequest& r : requests) CheckRows(r.rows);
   c10::InferenceMode inference;
   const std::vector<int> timesteps = DdimTimesteps(kDiffusionTrainSteps, options.steps);
   const int latent_dim = impl_->header.latent_dim;
@@ -697,7 +726,7 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
     std::vector<torch::Tensor> noise;
     std::vector<std::string> texts;
     for (size_t i = first; i < first + count; ++i) {
-      noise.push_back(NoiseRows(requests[i].rows, latent_dim, requests[i].noise_seed));
+      noise.push_back(NoiseRows(LatentTokens(requests[i].rows), latent_dim, requests[i].noise_seed));
       texts.push_back(requests[i].text);
     }
     const std::vector<MatrixRXf> words = impl_->TextWords(texts);
@@ -717,7 +746,7 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
     const auto b = static_cast<std::int64_t>(count), l = x.x.size(1);
     bool uniform = true;
     for (size_t i = 1; i < count; ++i) {
-      uniform = uniform && words[i].rows() == words[0].rows() && requests[first + i].rows == requests[first].rows;
+      uniform = uniform && words[i].rows() == words[0].rows() && noise[i].size(0) == noise[0].size(0);
     }
     const torch::Tensor positions = Positions(l, net.d);
     const torch::Tensor time_tokens =
@@ -743,7 +772,7 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
       x.x = step.x_scale * x.x + step.eps_scale * (uncond + options.guidance * (cond - uncond));
     }
     for (size_t i = 0; i < count; ++i) {
-      const torch::Tensor z = x.x[static_cast<std::int64_t>(i)].narrow(0, 0, requests[first + i].rows) * std + mean;
+      const torch::Tensor z = x.x[static_cast<std::int64_t>(i)].narrow(0, 0, noise[i].size(0)) * std + mean;
       out.push_back(MatrixFromTensor(z));
     }
   }

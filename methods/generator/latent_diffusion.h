@@ -1,6 +1,14 @@
-// The motion generator (MG): text -> temporal motion latents -> motion, MLD's latent diffusion
-// (REFERENCES.md §9) over the temporal latent of the motion VAE (motion_vae.h: one 64-d latent
-// per 4 frames). libtorch lives in latent_diffusion.cpp only.
+// The motion generator (MG): text -> motion latents -> motion, MLD's latent diffusion
+// (REFERENCES.md §9) over the latent of the motion VAE (motion_vae.h): the temporal latent (one
+// 64-d latent per 4 frames, the sequence the latent-driven policy reads) or MLD's own global
+// latent (N latent tokens for the whole clip, MLD: 1 x 256), whichever VAE it was trained with.
+// libtorch lives in latent_diffusion.cpp only.
+//
+// Lengths: a sample's length is given in rows of 4 frames (SampleRequest::rows). A temporal MG
+//   samples that many latent rows; a global MG always samples the VAE's N latent tokens
+//   (LatentTokens) and decodes them to 4 x rows frames (Decode), at most the VAE's window (one
+//   latent set per clip: 196 frames for the committed global VAE). The length is not an input
+//   of the denoiser (as in MLD): a global MG's latent is drawn for the text alone.
 //
 // Text encoder (the generator's own; no weights or training shared with the evaluator): the
 //   caption's words (caption_words.h) -> their frozen pretrained vectors (W-d) -> Linear(W -> d),
@@ -9,10 +17,12 @@
 //   LayerNorm. Trained jointly with the denoiser.
 // Denoiser: a transformer encoder over the sequence [timestep token, text tokens, latent tokens]
 //   (prefix conditioning); the timestep token is an MLP (Linear, SiLU, Linear) of the sinusoidal
-//   embedding of t; latent tokens are Linear(64 -> d)(x_t) + sinusoidal positions; text and latent
-//   tokens each get a learned segment vector. Padded text words and latent rows are masked as
-//   keys. The latent tokens' outputs -> LayerNorm -> Linear(d -> 64) = the predicted noise eps.
-// Latents: the VAE encoder's means of each training clip (the caption's frame range), precomputed
+//   embedding of t; latent tokens are Linear(latent_dim -> d)(x_t) + sinusoidal positions (a
+//   global MG: its N tokens at positions 0..N-1); text and latent tokens each get a learned
+//   segment vector. Padded text words and latent rows are masked as keys. The latent tokens'
+//   outputs -> LayerNorm -> Linear(d -> latent_dim) = the predicted noise eps.
+// Latents: the VAE encoder's means of each training clip (the caption's frame range; a global VAE:
+//   its N tokens of the range, which is at most 199 frames and so one window), precomputed
 //   once with the VAE frozen, normalised per dimension by the training latents' mean and std
 //   (stored in the checkpoint), so that the diffusion works on roughly unit-variance data.
 // Training: x_t = sqrt(a_t) x_0 + sqrt(1 - a_t) eps with t uniform over the 1000 steps of the
@@ -89,11 +99,11 @@ struct DiffusionTrainSummary {
   int skipped_clips = 0;        // no caption whose range has 40 to 199 frames
 };
 
-// One sample to draw: its text ("" = unconditional), length in latent rows (4 frames each) and
-// the seed of its initial noise (the sample does not depend on the other requests' seeds).
+// One sample to draw: its text ("" = unconditional), length in latent rows of 4 frames and the
+// seed of its initial noise (the sample does not depend on the other requests' seeds).
 struct SampleRequest {
   std::string text;
-  int rows = 0;
+  int rows = 0;  // 4 x rows frames (a temporal MG: its latent rows; a global MG: its N tokens)
   std::uint64_t noise_seed = 0;
 };
 
@@ -136,9 +146,10 @@ class MotionGenerator {
   // The caption's words and their vectors (unknown words listed); InputError for a text without words.
   CaptionWords Words(const std::string& text) const;
 
-  // Samples every request (latents in the VAE's units, rows x latent_dim), in batches of
-  // options.max_batch (a sample may differ in the last float bits with another batch around it).
-  // "" samples unconditionally; InputError for a text without words, rows < 1 or bad options.
+  // Samples every request (latents in the VAE's units, LatentTokens(rows) x latent_dim), in
+  // batches of options.max_batch (a sample may differ in the last float bits with another batch
+  // around it). "" samples unconditionally; InputError for a text without words, rows < 1,
+  // rows > max_rows() or bad options.
   std::vector<Eigen::MatrixXd> Sample(const std::vector<SampleRequest>& requests,
                                       const SamplingOptions& options = {}) const;
 
@@ -148,8 +159,20 @@ class MotionGenerator {
   // forward of a batch of two (input.text and the empty condition).
   Eigen::MatrixXd GuidedNoise(const NoisyLatents& input, double scale = kGuidanceScale) const;
 
-  // The sampler's x_T of a request: rows x latent_dim standard normal draws from noise_seed.
+  // The sampler's x_T of a request of `rows` length: LatentTokens(rows) x latent_dim standard
+  // normal draws from noise_seed.
   Eigen::MatrixXd InitialNoise(int rows, std::uint64_t noise_seed) const;
+
+  // Whether the VAE's latent is MLD's global one (N tokens per clip) rather than temporal.
+  bool global() const;
+  // Latent rows of a sample of `rows` length (4 x rows frames): rows (temporal) or N (global).
+  int LatentTokens(int rows) const;
+  // The longest sample in rows of 4 frames: unlimited (INT_MAX) for a temporal MG, the VAE's
+  // window / 4 for a global one (its N tokens describe one window).
+  int max_rows() const;
+  // A sample's latents (Sample's output for a request of `rows` length) -> raw features, 4 x rows
+  // frames, through the VAE.
+  motion::Features Decode(const Eigen::MatrixXd& latents, int rows) const;
 
   // A length (latent rows) drawn from the training captions' lengths with a seed.
   int DrawRows(std::uint64_t seed) const;
@@ -160,7 +183,7 @@ class MotionGenerator {
   const DenoiserConfig& config() const;
   const Eigen::VectorXd& latent_mean() const;
   const Eigen::VectorXd& latent_std() const;
-  const std::vector<int>& train_rows() const;  // latent rows of every training caption
+  const std::vector<int>& train_rows() const;  // length (rows of 4 frames) of every training caption
   // Content hashes (methods/evaluator/training_record.h) of the clips the generator trained on.
   const std::vector<std::uint64_t>& trained_clips() const;
   std::string Describe() const;
@@ -172,6 +195,7 @@ class MotionGenerator {
  private:
   struct Impl;
   explicit MotionGenerator(std::unique_ptr<Impl> impl);
+  void CheckRows(int rows) const;  // InputError unless 1 <= rows <= max_rows()
   std::unique_ptr<Impl> impl_;
 };
 

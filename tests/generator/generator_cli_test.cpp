@@ -178,6 +178,59 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   EXPECT_NE(result.output.find("motion generator fine-tuned: 1 epochs on 3 clips"), std::string::npos) << result.output;
 }
 
+// MLD's global latent end to end: train-mg on a global-token VAE, then `generate` (a text and
+// --dataset) writes motions of the requested length whose latents .npy are the clip's 1 x D token.
+TEST(GeneratorCli, AGlobalLatentGeneratorTrainsAndGeneratesWithItsOneTokenPerMotion) {
+  const std::string dir = test::TempDir();
+  motion::CorpusOptions options;
+  options.clips = 60;
+  options.seed = 13;
+  motion::WriteCorpus(dir + "/corpus", options);
+  test::CliResult result =
+      test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
+                   "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 16 --global-tokens 1 --window 196 --batch 8");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  result = test::RunCli("generator train-mg --vae " + dir + "/vae.ckpt --dataset " + dir + "/corpus --out " + dir +
+                        "/mg.ckpt --epochs 1 --seed 1 --batch 8 --lr 1e-3 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("motion generator trained: 1 epochs"), std::string::npos) << result.output;
+
+  const std::string generate = "generate \"a person walks forward\" --mg " + dir + "/mg.ckpt --n 2 --seconds 3 --seed 4 --steps 5";
+  result = test::RunCli(generate + " --out " + dir + "/gen1");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  for (const char* id : {"000", "001"}) {
+    const std::string base = dir + "/gen1/";
+    EXPECT_EQ(motion::ReadNpy(base + "new_joint_vecs/" + id + ".npy").shape, (std::vector<std::int64_t>{60, 263})) << "3 s";
+    EXPECT_EQ(motion::ReadNpy(base + "new_joints/" + id + ".npy").shape, (std::vector<std::int64_t>{60, 22, 3}));
+    const motion::NpyArray latents = motion::ReadNpy(base + "latents/" + id + ".npy");
+    EXPECT_EQ(latents.shape, (std::vector<std::int64_t>{1, 16})) << "the one global token";
+    EXPECT_TRUE(motion::MatrixFromNpy(latents).allFinite());
+  }
+  EXPECT_NE(ReadText(dir + "/gen1/latents/000.npy"), ReadText(dir + "/gen1/latents/001.npy"));
+  const nlohmann::json manifest = nlohmann::json::parse(ReadText(dir + "/gen1/manifest.json"));
+  EXPECT_EQ(manifest.at("samples")[0].at("frames"), 60);
+  EXPECT_EQ(manifest.at("samples")[0].at("latent_rows"), 1);
+  result = test::RunCli(generate + " --out " + dir + "/gen2");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_EQ(ReadText(dir + "/gen1/new_joint_vecs/001.npy"), ReadText(dir + "/gen2/new_joint_vecs/001.npy")) << "same seed";
+  result = test::RunCli("generate \"a person walks\" --mg " + dir + "/mg.ckpt --seconds 10 --out " + dir + "/long");
+  EXPECT_EQ(result.exit_code, 2) << "200 frames are more than the VAE's window: " << result.output;
+  EXPECT_NE(result.output.find("at most 196 frames"), std::string::npos) << result.output;
+  EXPECT_FALSE(fs::exists(dir + "/long"));
+
+  result = test::RunCli("generate --dataset " + dir + "/corpus --mg " + dir + "/mg.ckpt --mm-texts 2 --mm-samples 2 --steps 2 --out " + dir +
+                        "/split");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const nlohmann::json split = nlohmann::json::parse(ReadText(dir + "/split/manifest.json"));
+  ASSERT_FALSE(split.at("samples").empty());
+  for (const auto& sample : split.at("samples")) {
+    const std::string id = sample.at("id");
+    EXPECT_EQ(sample.at("latent_rows"), 1);
+    EXPECT_EQ(motion::ReadNpy(dir + "/split/latents/" + id + ".npy").shape, (std::vector<std::int64_t>{1, 16}));
+    EXPECT_EQ(motion::ReadNpy(dir + "/split/new_joint_vecs/" + id + ".npy").shape[0], sample.at("frames").get<std::int64_t>());
+  }
+}
+
 TEST(GeneratorCli, EvalGenRefusesASplitTheGeneratorTrainedOn) {
   // A tiny generator trained on a 300-clip corpus of seed 5; a 400-clip corpus of the same seed
   // has the same clips under the same ids, so its test split holds clips of that train split.

@@ -1,14 +1,17 @@
 // The motion generator's latent diffusion: the caption words and their unknown ones, the DDIM
 // sampler against a step-by-step loop over the schedule, classifier-free guidance from one
-// batched forward, determinism, resuming, fine-tuning, and that the denoiser learns. Tiny
-// networks on a tiny captioned corpus, so that each test takes seconds.
+// batched forward, determinism, resuming, fine-tuning, and that the denoiser learns; the same over
+// MLD's global latent (one token per clip). Tiny networks on a tiny captioned corpus, so that
+// each test takes seconds.
 #include "methods/generator/latent_diffusion.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
+#include <functional>
 
 #include "methods/evaluator/word_vectors.h"
 #include "methods/motion/corpus.h"
@@ -24,11 +27,12 @@ const evaluator::WordVectors& Vectors() {
   return vectors;
 }
 
-// 60 clips with captions (about 48 train), and a tiny VAE trained on them once per process.
+// 60 clips with captions (about 48 train), and tiny VAEs trained on them once per process: the
+// temporal one (8-d per 4 frames) and MLD's global one (one 16-d latent per clip, window 196).
 struct TinySetup {
   std::string dir;
   motion::Dataset dataset;
-  std::string vae;
+  std::string vae, global_vae;
 };
 const TinySetup& Tiny() {
   static const TinySetup setup = [] {
@@ -50,6 +54,9 @@ const TinySetup& Tiny() {
     vae.learning_rate = 1e-3;
     s.vae = s.dir + "/vae.ckpt";
     MotionVae::Train(s.dataset, {32, 1, 2, 64, 8, 0.1}, vae, s.vae);
+    vae.window = 196;
+    s.global_vae = s.dir + "/global_vae.ckpt";
+    MotionVae::Train(s.dataset, {32, 1, 2, 64, 16, 0.1, 1}, vae, s.global_vae);
     return s;
   }();
   return setup;
@@ -78,16 +85,44 @@ DiffusionTrainSummary TrainTiny(const DiffusionTrainOptions& options, const std:
                                 const DenoiserConfig& config = TinyConfig()) {
   return MotionGenerator::Train(Tiny().dataset, Tiny().vae, Vectors(), config, options, out);
 }
+DiffusionTrainSummary TrainTinyGlobal(const DiffusionTrainOptions& options, const std::string& out) {
+  return MotionGenerator::Train(Tiny().dataset, Tiny().global_vae, Vectors(), TinyConfig(), options, out);
+}
 
-// A few short samples (8 DDIM steps) of fixed seeds, stacked.
+// A few short samples (8 DDIM steps) of fixed seeds, stacked (a global MG: one token each).
 Eigen::MatrixXd Probe(const MotionGenerator& mg) {
   SamplingOptions sampling;
   sampling.steps = 8;
   const std::vector<Eigen::MatrixXd> samples =
       mg.Sample({{"a person walks forward", 6, 1}, {"someone jumps", 4, 2}, {"", 5, 3}}, sampling);
-  Eigen::MatrixXd all(15, mg.vae().config().latent_dim);
+  Eigen::MatrixXd all(samples[0].rows() + samples[1].rows() + samples[2].rows(), mg.vae().config().latent_dim);
   all << samples[0], samples[1], samples[2];
   return all;
+}
+
+// The worst relative difference between Sample (fused denoiser, batched) and the step loop over
+// GuidedNoise (the modules) for each request; each request alone must give its batched sample.
+double FusedSamplerVsModules(const MotionGenerator& mg, const std::vector<SampleRequest>& requests, int steps) {
+  const NoiseSchedule schedule = NoiseSchedule::ScaledLinear(1000);
+  SamplingOptions options;
+  options.steps = steps;
+  double worst = 0.0;
+  const std::vector<Eigen::MatrixXd> batched = mg.Sample(requests, options);
+  for (size_t i = 0; i < requests.size(); ++i) {
+    Eigen::MatrixXd x = mg.InitialNoise(requests[i].rows, requests[i].noise_seed);
+    const std::vector<int> timesteps = DdimTimesteps(1000, options.steps);
+    for (size_t k = 0; k < timesteps.size(); ++k) {
+      const DdimStep step = DdimStepCoefficients(schedule, timesteps[k], k + 1 < timesteps.size() ? timesteps[k + 1] : -1);
+      x = step.x_scale * x + step.eps_scale * mg.GuidedNoise({x, timesteps[k], requests[i].text});
+    }
+    const Eigen::MatrixXd expected =
+        (x.array().rowwise() * mg.latent_std().transpose().array()).rowwise() + mg.latent_mean().transpose().array();
+    EXPECT_EQ(batched[i].rows(), mg.LatentTokens(requests[i].rows));
+    if (batched[i].rows() != expected.rows()) return 1.0;
+    worst = std::max(worst, (batched[i] - expected).cwiseAbs().maxCoeff() / (1.0 + expected.cwiseAbs().maxCoeff()));
+    EXPECT_TRUE(mg.Sample({requests[i]}, options)[0].isApprox(batched[i], 1e-4)) << "request " << i << " alone";
+  }
+  return worst;
 }
 
 TEST(CaptionWords, WordsAreLowerCasedPunctuationDroppedAndUnknownWordsListed) {
@@ -115,15 +150,59 @@ TEST(CaptionWords, WordsAreLowerCasedPunctuationDroppedAndUnknownWordsListed) {
   EXPECT_EQ(tokens[2].pos, "X");
 }
 
-TEST(LatentDiffusion, AGlobalLatentVaeIsRefused) {
+// MLD's global latent: the denoiser over the VAE's N tokens per clip (here 1 x 16); a sample of
+// any length is N tokens, decoded through the global VAE to 4 x rows frames, up to its window.
+TEST(LatentDiffusion, AGlobalLatentGeneratorSamplesTheVaesTokensAndDecodesThemToTheRequestedLength) {
   const std::string dir = test::TempDir();
+  const DiffusionTrainSummary summary = TrainTinyGlobal(TinyOptions(1, 1), dir + "/mg.ckpt");
+  EXPECT_EQ(summary.epochs_done, 1);
+  const MotionGenerator mg = MotionGenerator::Load(dir + "/mg.ckpt", Vectors());
+  EXPECT_TRUE(mg.global());
+  EXPECT_EQ(mg.LatentTokens(6), 1);
+  EXPECT_EQ(mg.max_rows(), 49) << "the VAE's window, 196 frames";
+  EXPECT_EQ(mg.latent_mean().size(), 16);
+  // The training lengths are the captions' (rows of 4 frames), the same as the temporal MG's.
+  const DiffusionTrainSummary temporal = TrainTiny(TinyOptions(1, 1), dir + "/temporal.ckpt");
+  const MotionGenerator t = MotionGenerator::Load(dir + "/temporal.ckpt", Vectors());
+  EXPECT_FALSE(t.global());
+  EXPECT_EQ(t.LatentTokens(6), 6);
+  EXPECT_TRUE(mg.train_rows() == t.train_rows());
+  EXPECT_EQ(summary.captions, temporal.captions);
+
+  const Eigen::MatrixXd probe = Probe(mg);
+  ASSERT_EQ(probe.rows(), 3) << "one token per sample, whatever its length";
+  EXPECT_TRUE(probe.allFinite());
+  EXPECT_TRUE(probe == Probe(mg)) << "same seed, same sample";
+  SamplingOptions sampling;
+  sampling.steps = 8;
+  const Eigen::MatrixXd other = mg.Sample({{"a person walks forward", 6, 77}}, sampling)[0];
+  EXPECT_GT((other - probe.topRows(1)).norm(), 1e-3) << "another noise seed";
+  const motion::Features features = mg.Decode(probe.topRows(1), 6);
+  EXPECT_EQ(features.rows(), 24);
+  EXPECT_EQ(features.cols(), mg.vae().feature_dim());
+  EXPECT_TRUE(features.allFinite());
+  EXPECT_TRUE(features == mg.vae().Decode(probe.topRows(1), 24));
+  EXPECT_EQ(mg.Decode(probe.topRows(1), 49).rows(), 196);
+  EXPECT_THROW(mg.Sample({{"a person walks", 50, 1}}), InputError) << "longer than the VAE's window";
+  EXPECT_THROW(mg.Decode(probe.topRows(1), 50), InputError);
+  EXPECT_THROW(mg.Decode(probe.topRows(2), 6), InputError) << "two tokens for a one-token VAE";
+
+  // The fused sampler over one token, masked (mixed word counts) and unmasked.
+  const double worst = FusedSamplerVsModules(
+      mg, {{"a person walks in a circle and then sits down", 7, 9}, {"", 3, 4}, {"someone jumps", 49, 2}}, 10);
+  const double unmasked = FusedSamplerVsModules(mg, {{"a person walks forward", 6, 1}, {"a person walks backward", 20, 2}}, 10);
+  std::printf("global MG, fused sampler vs the modules' step loop: worst relative difference %.2e / %.2e\n", worst, unmasked);
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(unmasked, 1e-4);
+
+  // A global VAE whose window does not hold every training caption (196 frames) is refused.
   VaeTrainOptions vae;
   vae.epochs = 1;
   vae.batch_size = 8;
-  vae.window = 196;
-  MotionVae::Train(Tiny().dataset, {32, 1, 2, 64, 16, 0.1, 1}, vae, dir + "/global.ckpt");
-  EXPECT_THROW(MotionGenerator::Train(Tiny().dataset, dir + "/global.ckpt", Vectors(), TinyConfig(), TinyOptions(1, 1),
-                                      dir + "/mg.ckpt"),
+  vae.window = 64;
+  MotionVae::Train(Tiny().dataset, {32, 1, 2, 64, 16, 0.1, 1}, vae, dir + "/short_window.ckpt");
+  EXPECT_THROW(MotionGenerator::Train(Tiny().dataset, dir + "/short_window.ckpt", Vectors(), TinyConfig(), TinyOptions(1, 1),
+                                      dir + "/refused.ckpt"),
                InputError);
 }
 
@@ -216,29 +295,11 @@ TEST(LatentDiffusion, TheSamplersFusedDenoiserEqualsTheModules) {
   const std::string dir = test::TempDir();
   TrainTiny(TinyOptions(3, 1), dir + "/mg.ckpt");
   const MotionGenerator mg = MotionGenerator::Load(dir + "/mg.ckpt", Vectors());
-  const NoiseSchedule schedule = NoiseSchedule::ScaledLinear(1000);
-  SamplingOptions options;
-  options.steps = 10;
-  double worst = 0.0;
-  auto check = [&](const std::vector<SampleRequest>& requests) {
-    const std::vector<Eigen::MatrixXd> batched = mg.Sample(requests, options);
-    for (size_t i = 0; i < requests.size(); ++i) {
-      Eigen::MatrixXd x = mg.InitialNoise(requests[i].rows, requests[i].noise_seed);
-      const std::vector<int> timesteps = DdimTimesteps(1000, options.steps);
-      for (size_t k = 0; k < timesteps.size(); ++k) {
-        const DdimStep step =
-            DdimStepCoefficients(schedule, timesteps[k], k + 1 < timesteps.size() ? timesteps[k + 1] : -1);
-        x = step.x_scale * x + step.eps_scale * mg.GuidedNoise({x, timesteps[k], requests[i].text});
-      }
-      const Eigen::MatrixXd expected =
-          (x.array().rowwise() * mg.latent_std().transpose().array()).rowwise() + mg.latent_mean().transpose().array();
-      ASSERT_EQ(batched[i].rows(), requests[i].rows);
-      worst = std::max(worst, (batched[i] - expected).cwiseAbs().maxCoeff() / (1.0 + expected.cwiseAbs().maxCoeff()));
-      EXPECT_TRUE(mg.Sample({requests[i]}, options)[0].isApprox(batched[i], 1e-4)) << "request " << i << " alone";
-    }
-  };
-  check({{"a person walks in a circle and then sits down", 7, 9}, {"", 3, 4}, {"someone jumps", 5, 2}});  // masked
-  check({{"a person walks forward", 6, 1}, {"someone jumps up high", 6, 2}, {"a person walks forward", 6, 3}});  // unmasked
+  const double masked =
+      FusedSamplerVsModules(mg, {{"a person walks in a circle and then sits down", 7, 9}, {"", 3, 4}, {"someone jumps", 5, 2}}, 10);
+  const double unmasked = FusedSamplerVsModules(
+      mg, {{"a person walks forward", 6, 1}, {"someone jumps up high", 6, 2}, {"a person walks forward", 6, 3}}, 10);
+  const double worst = std::max(masked, unmasked);
   std::printf("fused sampler vs the modules' step loop: worst relative difference %.2e\n", worst);
   EXPECT_LT(worst, 1e-4);
 }
@@ -263,9 +324,12 @@ TEST(LatentDiffusion, SameSeedSameSamplesOtherSeedOtherSamples) {
   EXPECT_EQ(a.DrawRows(11), a.DrawRows(11));
 }
 
-TEST(LatentDiffusion, InterruptedRunResumesToTheSameWeights) {
+// Stopped mid-epoch and run again, a training ends with the weights of an uninterrupted one; a
+// state of another run is refused.
+void ExpectInterruptedRunResumesToTheSameWeights(
+    const std::function<DiffusionTrainSummary(const DiffusionTrainOptions&, const std::string&)>& train) {
   const std::string dir = test::TempDir();
-  TrainTiny(TinyOptions(7), dir + "/straight.ckpt");
+  train(TinyOptions(7), dir + "/straight.ckpt");
 
   std::atomic<bool> stop{false};
   DiffusionTrainOptions options = TinyOptions(7);
@@ -274,12 +338,12 @@ TEST(LatentDiffusion, InterruptedRunResumesToTheSameWeights) {
   options.loop.progress = [&](int epoch, int, int batch, int, double, double) {
     if (epoch == 1 && batch == 3) stop = true;  // mid-epoch: the state holds epoch and batch
   };
-  const DiffusionTrainSummary first = TrainTiny(options, dir + "/resumed.ckpt");
+  const DiffusionTrainSummary first = train(options, dir + "/resumed.ckpt");
   EXPECT_TRUE(first.stopped);
   EXPECT_TRUE(std::filesystem::exists(dir + "/resumed.ckpt.state"));
   stop = false;
   options.loop.progress = nullptr;
-  const DiffusionTrainSummary second = TrainTiny(options, dir + "/resumed.ckpt");
+  const DiffusionTrainSummary second = train(options, dir + "/resumed.ckpt");
   EXPECT_FALSE(second.stopped);
   EXPECT_EQ(second.resumed_epoch, 0);
   EXPECT_EQ(second.resumed_batch, 3);
@@ -288,7 +352,15 @@ TEST(LatentDiffusion, InterruptedRunResumesToTheSameWeights) {
 
   DiffusionTrainOptions other = TinyOptions(7, 3);
   other.learning_rate = 5e-4;
-  EXPECT_THROW(TrainTiny(other, dir + "/resumed.ckpt"), InputError) << "another run's state is refused";
+  EXPECT_THROW(train(other, dir + "/resumed.ckpt"), InputError) << "another run's state is refused";
+}
+
+TEST(LatentDiffusion, InterruptedRunResumesToTheSameWeights) {
+  ExpectInterruptedRunResumesToTheSameWeights([](const DiffusionTrainOptions& o, const std::string& out) { return TrainTiny(o, out); });
+}
+
+TEST(LatentDiffusion, InterruptedGlobalLatentRunResumesToTheSameWeights) {
+  ExpectInterruptedRunResumesToTheSameWeights(TrainTinyGlobal);
 }
 
 TEST(LatentDiffusion, DenoiserLossFallsOnATinyOverfitSet) {

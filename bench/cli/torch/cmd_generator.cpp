@@ -18,7 +18,9 @@
 //     [--model-dim N --layers N --text-layers N --heads N --ff-dim N --dropout X]
 //     [--word-vectors FILE] [--no-resume]
 //   trains the motion generator's text encoder and latent denoiser (methods/generator/
-//   latent_diffusion.h) on DIR's train split with the VAE frozen; CKPT embeds the VAE. Progress,
+//   latent_diffusion.h) on DIR's train split with the VAE frozen; CKPT embeds the VAE. The VAE's
+//   latent decides the MG's: temporal (one latent per 4 frames) or MLD's global latent (a VAE of
+//   --global-tokens N, window 196: the denoiser works on its N tokens per clip). Progress,
 //   Ctrl-C and resuming as train-vae.
 // rfb generator finetune --mg CKPT --data DIR --out CKPT2 [--epochs N] [--seed S] [--batch B]
 //     [--lr X] ... [--no-resume]
@@ -28,7 +30,10 @@
 //     [--guidance X] [--overwrite] [--threads T] [--word-vectors FILE]
 //   samples K motions for TEXT (DDIM with classifier-free guidance) and writes them as
 //   methods/generator/generate_motion.h says (features, joints, latents, texts, SVG filmstrips,
-//   manifest.json); prints the words the word vectors do not know. An empty text exits 2.
+//   manifest.json); prints the words the word vectors do not know. An empty text exits 2. The
+//   latents .npy of a temporal MG are frames/4 x 64 (one row per 4 frames), of a global-latent MG
+//   its N x 256 tokens for the whole motion (1 x 256 for MLD's); a global MG makes at most its
+//   VAE's window (196 frames, 9.8 s) per motion.
 // rfb generate --dataset DIR [--split test] [--mg CKPT] --out OUT [--replications R] [--seed S]
 //     [--mm-texts 100] [--mm-samples 30] [--steps N] [--guidance X] [--overwrite] [--threads T]
 //   generates for every clip of the split (a caption of it per draw, its range's length), R draws
@@ -348,7 +353,8 @@ void AddGenerateCommand(CLI::App& app) {
   cmd->add_option("--mg", args->mg, "motion generator checkpoint (rfb generator train-mg; default: the committed data/generator/mg_quick.ckpt)");
   cmd->add_option("--out", args->out, "output directory (must not exist unless --overwrite)")->required();
   cmd->add_option("--n", args->options.count, "motions to sample")->capture_default_str();
-  cmd->add_option("--seconds", args->options.seconds, "duration of each motion (default: drawn from the training captions' lengths)");
+  cmd->add_option("--seconds", args->options.seconds,
+                  "duration of each motion (default: drawn from the training captions' lengths; a global-latent MG: at most 9.8 s)");
   cmd->add_option("--seed", args->options.seed, "seed (same seed -> identical files)")->capture_default_str();
   cmd->add_option("--steps", args->options.sampling.steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--guidance", args->options.sampling.guidance, "classifier-free guidance scale")->capture_default_str();
@@ -401,7 +407,10 @@ void AddGeneratorCommands(CLI::App& app) {
 
   auto mg_args = std::make_shared<DiffusionTrainArgs>();
   auto* mg = group->add_subcommand("train-mg", "train the motion generator (text encoder + latent denoiser) with a frozen VAE");
-  mg->add_option("--vae", mg_args->vae, "motion VAE checkpoint (train-vae); embedded in the output")->required();
+  mg->add_option("--vae", mg_args->vae,
+                 "motion VAE checkpoint (train-vae; temporal, or global-latent with --window 196: the MG works on its latent); "
+                 "embedded in the output")
+      ->required();
   mg->add_option("--dataset", mg_args->dataset, "HumanML3D-layout dataset directory (train split, captions)")->required();
   AddDiffusionTrainingOptions(mg, *mg_args);
   mg->add_option("--model-dim", mg_args->config.model_dim, "transformer width d")->capture_default_str();
