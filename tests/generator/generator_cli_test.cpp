@@ -26,12 +26,17 @@ std::string ReadText(const std::string& path) {
   return s.str();
 }
 
+// A synthetic corpus of `clips` clips at DIR/corpus.
+void WriteSmallCorpus(const std::string& dir, int clips, std::uint64_t seed) {
+  motion::CorpusOptions options;
+  options.clips = clips;
+  options.seed = seed;
+  motion::WriteCorpus(dir + "/corpus", options);
+}
+
 TEST(GeneratorCli, ReconstructWritesADatasetThatEvalGenScores) {
   const std::string dir = test::TempDir();
-  motion::CorpusOptions options;
-  options.clips = 300;  // 45 test clips: R-Precision's batches of 32 fit
-  options.seed = 11;
-  motion::WriteCorpus(dir + "/corpus", options);
+  WriteSmallCorpus(dir, 300, 11);  // 45 test clips: R-Precision's batches of 32 fit
 
   const std::string tiny = " --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 16 --lr 1e-3";
   test::CliResult result =
@@ -71,10 +76,7 @@ TEST(GeneratorCli, ReconstructWritesADatasetThatEvalGenScores) {
 
 TEST(GeneratorCli, BadInputExitsTwo) {
   const std::string dir = test::TempDir();
-  motion::CorpusOptions options;
-  options.clips = 40;
-  options.seed = 12;
-  motion::WriteCorpus(dir + "/corpus", options);
+  WriteSmallCorpus(dir, 40, 12);
   test::CliResult result = test::RunCli("generator reconstruct --vae " + dir + "/missing.ckpt --dataset " + dir + "/corpus --out " + dir + "/r");
   EXPECT_EQ(result.exit_code, 2) << result.output;
   EXPECT_NE(result.output.find("missing.ckpt"), std::string::npos) << result.output;
@@ -99,10 +101,7 @@ std::map<std::string, std::string> Tree(const std::string& dir) {
 
 TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   const std::string dir = test::TempDir();
-  motion::CorpusOptions options;
-  options.clips = 60;
-  options.seed = 13;
-  motion::WriteCorpus(dir + "/corpus", options);
+  WriteSmallCorpus(dir, 60, 13);
   test::CliResult result = test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
                                         "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 8");
   ASSERT_EQ(result.exit_code, 0) << result.output;
@@ -182,10 +181,7 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
 // --dataset) writes motions of the requested length whose latents .npy are the clip's 1 x D token.
 TEST(GeneratorCli, AGlobalLatentGeneratorTrainsAndGeneratesWithItsOneTokenPerMotion) {
   const std::string dir = test::TempDir();
-  motion::CorpusOptions options;
-  options.clips = 60;
-  options.seed = 13;
-  motion::WriteCorpus(dir + "/corpus", options);
+  WriteSmallCorpus(dir, 60, 13);
   test::CliResult result =
       test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
                    "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 16 --global-tokens 1 --window 196 --batch 8");
