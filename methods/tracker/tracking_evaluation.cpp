@@ -5,8 +5,11 @@
 #include <map>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
+#include "methods/retarget/reference_preview_svg.h"
 #include "sim/env/tracking_env.h"
 #include "sim/env/tracking_terms.h"
 #include "sim/util/error.h"
@@ -173,6 +176,23 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
   result.by_category = metrics::SummariseTrackingByCategory(result.episodes, result.metrics);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+sim::ReferenceClip ExecutedClip(const TrackingEvalResult& result, int index, const sim::RobotModel& model) {
+  if (index < 0 || static_cast<size_t>(index) >= result.qpos.size())
+    throw std::invalid_argument("ExecutedClip: no recorded states for clip " + std::to_string(index) + " (record_qpos)");
+  return sim::ReferenceClipFromQpos(model, result.qpos[index], 1.0 / (result.sim_dt * result.decimation), result.clip_names[index]);
+}
+
+std::string TrackingPreviewSvg(const TrackingEvalResult& result, int index, const sim::ReferenceClip& reference,
+                               const sim::TrackingEnvConfig& env_config, const sim::RobotModel& model, const std::string& policy) {
+  retarget::ReferencePreviewOptions options;
+  options.title = reference.name + (reference.category.empty() ? "" : " (" + reference.category + ")") + ": " +
+                  std::filesystem::path(policy).filename().string() + " in " + sim::ToString(result.engine) +
+                  (result.metrics[index].success ? ", tracked" : ", failed");
+  options.error_bodies = env_config.tracked_bodies;
+  options.end_label = result.end_reasons[index];
+  return retarget::ReferencePreviewSvg(model, reference, ExecutedClip(result, index, model), options);
 }
 
 std::string TrackingEvalJson(const TrackingEvalResult& r, const std::string& policy) {

@@ -53,6 +53,17 @@ TrackingEvalResult EvaluateTracker(const sim::TrackingEnvConfig& env_config, con
                                    std::vector<sim::ReferenceClip> clips, const std::function<std::unique_ptr<sim::Policy>()>& make_policy,
                                    const TrackingEvalOptions& options);
 
+// Clip `index`'s executed motion (recorded with record_qpos) as a reference clip at the control
+// rate, named as the clip.
+sim::ReferenceClip ExecutedClip(const TrackingEvalResult& result, int index, const sim::RobotModel& model);
+
+// The picture of clip `index` (methods/retarget/reference_preview_svg.h): `reference` (the clip
+// as evaluated) beside its executed motion, titled with the clip, its category, the policy file,
+// the engine and whether it was tracked; the error curve over the environment's tracked bodies;
+// the end reason. Needs record_qpos.
+std::string TrackingPreviewSvg(const TrackingEvalResult& result, int index, const sim::ReferenceClip& reference,
+                               const sim::TrackingEnvConfig& env_config, const sim::RobotModel& model, const std::string& policy);
+
 // JSON (summary, per category, per clip) and Markdown (the summary and per-category table).
 std::string TrackingEvalJson(const TrackingEvalResult& result, const std::string& policy);
 std::string TrackingEvalMarkdown(const TrackingEvalResult& result, const std::string& policy);

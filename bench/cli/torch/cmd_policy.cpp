@@ -9,7 +9,7 @@
 //     trained in (the code path of training and `rfb track eval`); writes DIR/executed.npz (the
 //     executed motion as an mjlab motion file, replayable as a reference), DIR/summary.json
 //     (the tracking metrics) and DIR/preview.svg (reference and executed motion side by side:
-//     methods/retarget/reference_preview_svg.h); exit 1 when the clip is not tracked to its end
+//     tracker::TrackingPreviewSvg); exit 1 when the clip is not tracked to its end
 //     (PHC rule).
 // rfb policy make-example --kind mlp|gru|lstm|gru-explicit --out FILE.pt
 //                         (--deploy DEPLOY.toml | --obs N --act M) [--hidden H] [--seed S] [--output-gain G]
@@ -26,7 +26,6 @@
 #include "bench/cli/commands.h"
 #include "methods/ppopt/plausibility_rewards.h"
 #include "methods/retarget/reference_library.h"
-#include "methods/retarget/reference_preview_svg.h"
 #include "methods/tracker/policy_rollout_io.h"
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/tracker/tracking_evaluation.h"
@@ -95,19 +94,14 @@ void RunTrackingPolicy(const RunArgs& args) {
   const tracker::TrackingEvalResult result = tracker::EvaluateTracker(
       deploy.environment, model, {reference_clip}, [&] { return std::make_unique<tracker::TorchScriptPolicy>(policy_file, policy_options); },
       options);
-  const double control_dt = result.sim_dt * result.decimation;
-  sim::ReferenceClip executed = sim::ReferenceClipFromQpos(model, result.qpos[0], 1.0 / control_dt, clip_name);
+  const sim::ReferenceClip executed = tracker::ExecutedClip(result, 0, model);
   fs::create_directories(args.out);
   const std::string executed_path = (fs::path(args.out) / "executed.npz").string();
   const std::string summary_path = (fs::path(args.out) / "summary.json").string();
   const std::string preview_path = (fs::path(args.out) / "preview.svg").string();
   retarget::WriteReferenceClipNpz(executed_path, executed);
   WriteFileAtomically(summary_path, tracker::TrackingEvalJson(result, policy_file));
-  retarget::ReferencePreviewOptions preview;
-  preview.title = clip_name + ": " + fs::path(policy_file).filename().string() + " in " + sim::ToString(result.engine);
-  preview.error_bodies = deploy.environment.tracked_bodies;
-  preview.end_label = result.end_reasons[0];
-  WriteFileAtomically(preview_path, retarget::ReferencePreviewSvg(model, reference_clip, executed, preview));
+  WriteFileAtomically(preview_path, tracker::TrackingPreviewSvg(result, 0, reference_clip, deploy.environment, model, policy_file));
   const metrics::TrackingMetrics& m = result.metrics[0];
   std::printf("policy run: %s at dt %g s x %d: clip %s, %d of %d frames, %s (%s); E_mpjpe %.4f rad, E_mpkpe %.4f m; "
               "feet Penetrate %.2f / Float %.2f / Skate %.2f mm\n",

@@ -12,7 +12,7 @@
 //   environment of C (no noise, pushes or randomisation) and prints success, E_mpjpe, E_mpkpe and
 //   the other tracking metrics, over all clips, the successful ones and per category; --out
 //   writes eval.json and eval.md, and with --previews K a picture of each of the first K clips
-//   of every category (DIR/previews/<clip>.svg, methods/retarget/reference_preview_svg.h). The
+//   of every category (DIR/previews/<clip>.svg: tracker::TrackingPreviewSvg). The
 //   clips: --refs, else the config's [references] table.
 #include <algorithm>
 #include <cstdio>
@@ -24,12 +24,10 @@
 #include "bench/cli/torch/training_cli.h"
 #include "methods/ppopt/plausibility_rewards.h"
 #include "methods/retarget/reference_library.h"
-#include "methods/retarget/reference_preview_svg.h"
 #include "methods/tracker/ppo_trainer.h"
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/tracker/tracking_evaluation.h"
 #include "sim/util/atomic_file.h"
-#include "sim/env/reference_clip.h"
 #include "sim/env/tracking_config.h"
 #include "sim/mjcf/mjcf_importer.h"
 #include "sim/util/error.h"
@@ -167,17 +165,9 @@ void RunEval(const EvalArgs& args) {
   if (!previewed.empty()) {
     const fs::path folder = fs::path(args.out) / "previews";
     fs::create_directories(folder);
-    for (const auto& [index, reference] : previewed) {
-      const sim::ReferenceClip executed =
-          sim::ReferenceClipFromQpos(model, result.qpos[index], 1.0 / (result.sim_dt * result.decimation), reference.name);
-      retarget::ReferencePreviewOptions preview;
-      preview.title = reference.name + (reference.category.empty() ? "" : " (" + reference.category + ")") + ": " +
-                      fs::path(args.policy).filename().string() + " in " + sim::ToString(result.engine) +
-                      (result.metrics[index].success ? ", tracked" : ", failed");
-      preview.error_bodies = env.tracked_bodies;
-      preview.end_label = result.end_reasons[index];
-      WriteFileAtomically((folder / (reference.name + ".svg")).string(), retarget::ReferencePreviewSvg(model, reference, executed, preview));
-    }
+    for (const auto& [index, reference] : previewed)
+      WriteFileAtomically((folder / (reference.name + ".svg")).string(),
+                          tracker::TrackingPreviewSvg(result, static_cast<int>(index), reference, env, model, args.policy));
     std::printf("-> %s (%zu pictures)\n", folder.string().c_str(), previewed.size());
   }
 }
