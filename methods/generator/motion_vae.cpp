@@ -449,6 +449,22 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
       summary.resumed_batch = start.batch;
     }
   }
+  if (summary.resumed_epoch < 0 && !options.init_from.empty()) {
+    const MotionVae other = Load(options.init_from);
+    const Header& h = other.impl_->header;
+    if (h.config.Text() != config.Text() || h.config.dropout != config.dropout || h.feature_dim != dim)
+      ThrowInputError(options.init_from, 0, "its VAE (" + h.config.Text() + ", " + std::to_string(h.feature_dim) +
+                                                " features) has other sizes than this run's (" + config.Text() + ", " + std::to_string(dim) + ")");
+    if (h.mean != dataset.mean || h.std != dataset.std)
+      ThrowInputError(options.init_from, 0, "trained with other feature statistics (Mean.npy/Std.npy) than " + dataset.root + "'s");
+    if (config.global() && h.window != options.window)
+      ThrowInputError(options.init_from, 0, "a global-latent VAE of window " + std::to_string(h.window) + ", this run's is " +
+                                                std::to_string(options.window));
+    torch::NoGradGuard no_grad;
+    const auto source = other.impl_->net->named_parameters();
+    for (auto& p : net->named_parameters()) p.value().copy_(source[p.key()]);
+    summary.warm_started = true;
+  }
   auto write_checkpoint = [&] {
     training::SaveModelCheckpoint(out, *net, [&](torch::serialize::OutputArchive& archive) { WriteHeader(archive, header); });
   };

@@ -89,6 +89,11 @@ struct VaeTrainOptions {
   // boundary); a run finds it and resumes (a larger `epochs` trains on). `out` is rewritten at
   // every epoch end.
   bool resume = true;
+  // A fresh run (no state resumed) may start from this VAE checkpoint's weights instead of a
+  // random initialisation, with a fresh optimizer: how a long training goes on from a committed
+  // checkpoint when its state is gone. Its sizes, feature statistics and (global latent) window
+  // must be this run's.
+  std::string init_from;
   std::atomic<bool>* stop = nullptr;
   int progress_every = 20;  // batches between progress calls (and one at each epoch end)
   std::function<void(int epoch, int epochs, int batch, int batches, double mean_loss, double seconds)> progress;
@@ -98,6 +103,7 @@ struct VaeTrainSummary {
   int epochs_done = 0;
   int resumed_epoch = -1;  // -1 = started fresh
   int resumed_batch = 0;
+  bool warm_started = false;  // started from options.init_from
   bool stopped = false;
   double first_epoch_loss = 0.0;  // of this run's first full epoch (0 when it trained none)
   double last_epoch_loss = 0.0;

@@ -225,6 +225,31 @@ TEST(MotionVae, InterruptedRunResumesToTheSameWeights) {
   EXPECT_THROW(TrainTiny(Tiny(), other, dir + "/resumed.ckpt"), InputError);
 }
 
+TEST(MotionVae, AWarmStartBeginsWithTheOtherCheckpointsWeights) {
+  const std::string dir = test::TempDir();
+  TrainTiny(Tiny(), TinyOptions(7, 3), dir + "/first.ckpt");
+  // One epoch more from first.ckpt's weights: its first epoch's loss is far below a fresh run's.
+  VaeTrainOptions warm = TinyOptions(8, 1);
+  warm.init_from = dir + "/first.ckpt";
+  const VaeTrainSummary warmed = TrainTiny(Tiny(), warm, dir + "/warm.ckpt");
+  const VaeTrainSummary fresh = TrainTiny(Tiny(), TinyOptions(8, 1), dir + "/fresh.ckpt");
+  EXPECT_TRUE(warmed.warm_started);
+  EXPECT_FALSE(fresh.warm_started);
+  EXPECT_LT(warmed.first_epoch_loss, 0.8 * fresh.first_epoch_loss);
+  // A state of the run wins over --init-from: the same call resumes instead of starting again.
+  VaeTrainOptions more = warm;
+  more.epochs = 2;
+  const VaeTrainSummary resumed = TrainTiny(Tiny(), more, dir + "/warm.ckpt");
+  EXPECT_EQ(resumed.resumed_epoch, 1);
+  EXPECT_FALSE(resumed.warm_started);
+  // Other sizes or a missing file: input errors.
+  VaeConfig wider = Tiny();
+  wider.model_dim = 48;
+  EXPECT_THROW(TrainTiny(wider, warm, dir + "/wider.ckpt"), InputError);
+  warm.init_from = dir + "/missing.ckpt";
+  EXPECT_THROW(TrainTiny(Tiny(), warm, dir + "/missing_from.ckpt"), InputError);
+}
+
 TEST(MotionVae, TrainingLowersTheReconstructionError) {
   const std::string dir = test::TempDir();
   // One layer per stack, small batches at a high rate: enough steps in a few seconds.

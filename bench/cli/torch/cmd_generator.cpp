@@ -1,9 +1,11 @@
 // rfb generator train-vae --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
 //     [--weight-decay X] [--window W] [--joint-weight X] [--kl-weight X] [--threads T]
 //     [--model-dim N --layers N --heads N --ff-dim N --latent-dim N --dropout X | --paper-sizes]
-//     [--global-tokens N] [--no-resume]
+//     [--global-tokens N] [--no-resume] [--init-from VAE_CKPT]
 //   trains the motion VAE (methods/generator/motion_vae.h) on DIR's train split; progress on
 //   stderr; Ctrl-C (SIGINT/SIGTERM) saves CKPT.state, exit 130, and the same command resumes.
+//   --init-from: a fresh run starts from that checkpoint's weights (same sizes and dataset
+//   statistics) with a fresh optimizer, e.g. to go on from a committed checkpoint.
 // rfb generator reconstruct --vae CKPT --dataset DIR [--split test] --out OUT [--overwrite]
 //     [--threads T]
 //   encodes and decodes every clip of the split (latent means) and writes, in HumanML3D layout,
@@ -92,6 +94,7 @@ void RunTrainVae(TrainVaeArgs& args) {
   args.options.stop = signals.stop();
   const generator::VaeTrainSummary summary = generator::MotionVae::Train(dataset, args.config, args.options, args.out);
   if (summary.resumed_epoch >= 0) std::printf("resumed at epoch %d batch %d\n", summary.resumed_epoch + 1, summary.resumed_batch);
+  if (summary.warm_started) std::printf("warm start: the weights of %s (fresh optimizer)\n", args.options.init_from.c_str());
   if (summary.stopped) {
     std::printf("interrupted after %d epochs: state saved to %s.state; run the same command to resume\n", summary.epochs_done,
                 args.out.c_str());
@@ -393,6 +396,8 @@ void AddGeneratorCommands(CLI::App& app) {
   train->add_option("--dropout", train_args->config.dropout, "dropout in the transformer layers")->capture_default_str();
   train->add_flag("--paper-sizes", train_args->paper_sizes, "MLD-like sizes: d 256, 9 layers, ff 1024");
   train->add_flag("--no-resume", train_args->no_resume, "ignore an existing <out>.state");
+  train->add_option("--init-from", train_args->options.init_from,
+                    "a fresh run starts from this VAE checkpoint's weights (same sizes and dataset statistics; fresh optimizer)");
   train->callback([train_args] { RunTrainVae(*train_args); });
 
   auto rec_args = std::make_shared<ReconstructArgs>();
