@@ -111,10 +111,10 @@ TEST(PpoTrainer, AStoppedAndResumedRunEndsWithTheWeightsOfOneStraightRun) {
 TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   const std::string dir = test::TempDir();
   const std::string config = WriteConfig(dir, 6);
-  Train(config, dir + "/source", 6);
+  const PpoSummary source_run = Train(config, dir + "/source", 6);
   // Another run (other references: another key) for one iteration, fresh and warm-started.
   fs::remove(dir + "/refs/wave_right.npz");
-  Train(config, dir + "/fresh", 1);
+  const PpoSummary fresh_run = Train(config, dir + "/fresh", 1);
   const PpoSummary warm = Train(config, dir + "/warm", 1, nullptr, nullptr, dir + "/source/state.bin");
   EXPECT_EQ(warm.warm_started_from, dir + "/source/state.bin");
   EXPECT_EQ(warm.resumed_from, -1);
@@ -127,6 +127,11 @@ TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   const PpoSummary warm_small = Train(config, dir + "/warm_small", 1, nullptr, nullptr, dir + "/source/networks.bin");
   EXPECT_EQ(Act(dir + "/warm_small/policy.pt", 160), Act(dir + "/warm/policy.pt", 160));
   EXPECT_EQ(warm_small.log.back().value_loss, warm.log.back().value_loss);
+  // It also starts at the source's adapted learning rate, not the config's: its first updates
+  // move the policy about as little as the source's last ones (KL 0.013 against 0.013 when this
+  // was written), not with the full-rate jolt of a fresh run's (0.061; the warm start took that
+  // jolt, 0.055, before it read the rate).
+  EXPECT_LT(warm.log.front().kl, 0.5 * fresh_run.log.front().kl);
 
   // Networks of other sizes are refused, naming the state.
   std::string text;
