@@ -163,7 +163,7 @@ TEST(RunProfile, TheCommittedProfilesLoadAndTheCliRefusesABadOne) {
       for (const std::string& file : stage.project_files)
         EXPECT_TRUE(std::filesystem::is_regular_file(test::SourcePath(file))) << entry.path() << ": " << stage.name << ": " << file;
   }
-  EXPECT_GE(profiles, 2);
+  EXPECT_GE(profiles, 3);  // quick, table1, table2
   const std::string dir = test::TempDir();
   const std::string bad = WriteProfile(dir, "name = \"x\"\n[[stage]]\nname = \"a\"\n");
   const test::CliResult result = test::RunCli("run " + bad + " --out " + dir + "/run");
