@@ -111,7 +111,7 @@ TEST(PpoTrainer, AStoppedAndResumedRunEndsWithTheWeightsOfOneStraightRun) {
 TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   const std::string dir = test::TempDir();
   const std::string config = WriteConfig(dir, 6);
-  const PpoSummary source_run = Train(config, dir + "/source", 6);
+  Train(config, dir + "/source", 6);
   // Another run (other references: another key) for one iteration, fresh and warm-started.
   fs::remove(dir + "/refs/wave_right.npz");
   const PpoSummary fresh_run = Train(config, dir + "/fresh", 1);
@@ -128,9 +128,9 @@ TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   EXPECT_EQ(Act(dir + "/warm_small/policy.pt", 160), Act(dir + "/warm/policy.pt", 160));
   EXPECT_EQ(warm_small.log.back().value_loss, warm.log.back().value_loss);
   // It also starts at the source's adapted learning rate, not the config's: its first updates
-  // move the policy about as little as the source's last ones (KL 0.013 against 0.013 when this
-  // was written), not with the full-rate jolt of a fresh run's (0.061; the warm start took that
-  // jolt, 0.055, before it read the rate).
+  // move the policy about as little as the source's last ones did (KL 0.013 for both when this
+  // was written), not with a fresh run's full-rate jolt (0.061; 0.055 for the warm start before
+  // it read the rate).
   EXPECT_LT(warm.log.front().kl, 0.5 * fresh_run.log.front().kl);
 
   // Networks of other sizes are refused, naming the state.
