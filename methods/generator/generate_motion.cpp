@@ -110,6 +110,7 @@ GenerateSummary GenerateMotions(const MotionGenerator& generator, const Generate
                                      {"generator", generator.Describe()},
                                      {"ddim_steps", options.sampling.steps},
                                      {"guidance", options.sampling.guidance},
+                                     {"sampling_threads", options.sampling.threads},  // the float bits depend on the split
                                      {"fps", skeleton->fps},
                                      {"seconds_requested", options.seconds},
                                      {"samples", samples}};
@@ -226,7 +227,8 @@ SplitGenerateSummary GenerateForSplit(const MotionGenerator& generator, const mo
                                    {"generator", generator.Describe()},
                                    {"ddim_steps", options.sampling.steps},
                                    {"guidance", options.sampling.guidance},
-                                   {"max_batch", options.sampling.max_batch}};
+                                   {"max_batch", options.sampling.max_batch},
+                                   {"sampling_threads", options.sampling.threads}};
   const fs::path partial = out_dir + ".partial";
   const fs::path settings_file = partial / "settings.json";
   if (fs::exists(settings_file)) {

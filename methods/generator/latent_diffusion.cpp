@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <future>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -516,6 +518,10 @@ struct MotionGenerator::Impl {
     auto [tokens, padding] = net->EncodeText(text.words, text.valid);
     return {tokens, padding};
   }
+  int LatentTokens(int rows) const { return vae->config().global() ? vae->config().global_tokens : rows; }
+  // One batch of Sample: requests[first, first + count), on the calling thread.
+  std::vector<Eigen::MatrixXd> SampleBatch(const std::vector<SampleRequest>& requests, size_t first, size_t count,
+                                           const SamplingOptions& options);
   // The words of each text ("" = no words, the empty condition).
   std::vector<MatrixRXf> TextWords(const std::vector<std::string>& texts) const {
     std::vector<MatrixRXf> out;
@@ -552,7 +558,7 @@ Eigen::MatrixXd MotionGenerator::InitialNoise(int rows, std::uint64_t noise_seed
 }
 
 bool MotionGenerator::global() const { return impl_->vae->config().global(); }
-int MotionGenerator::LatentTokens(int rows) const { return global() ? impl_->vae->config().global_tokens : rows; }
+int MotionGenerator::LatentTokens(int rows) const { return impl_->LatentTokens(rows); }
 int MotionGenerator::max_rows() const {
   return global() ? impl_->vae->window() / kFramesPerLatent : std::numeric_limits<int>::max();
 }
@@ -708,72 +714,96 @@ Eigen::MatrixXd MotionGenerator::GuidedNoise(const NoisyLatents& input, double s
   return MatrixFromTensor(impl_->Guided(x, impl_->Encode(text), input.timestep, scale)[0]);
 }
 
+std::vector<Eigen::MatrixXd> MotionGenerator::Impl::SampleBatch(const std::vector<SampleRequest>& requests, size_t first,
+                                                                size_t count, const SamplingOptions& options) {
+  c10::InferenceMode inference;  // per thread
+  const std::vector<int> timesteps = DdimTimesteps(kDiffusionTrainSteps, options.steps);
+  const int latent_dim = header.latent_dim;
+  const torch::Tensor mean = FromEigen(header.latent_mean).to(torch::kFloat),
+                      std = FromEigen(header.latent_std).to(torch::kFloat);
+  std::vector<Eigen::MatrixXd> out;
+  std::vector<torch::Tensor> noise;
+  std::vector<std::string> texts;
+  for (size_t i = first; i < first + count; ++i) {
+    noise.push_back(NoiseRows(LatentTokens(requests[i].rows), latent_dim, requests[i].noise_seed));
+    texts.push_back(requests[i].text);
+  }
+  const std::vector<MatrixRXf> words = TextWords(texts);
+  std::vector<const MatrixRXf*> pointers;
+  for (const MatrixRXf& w : words) pointers.push_back(&w);
+  pointers.resize(2 * count, nullptr);  // the empty conditions
+  const EncodedText text = Encode(MakeTextBatch(pointers, header.word_dim));
+  LatentBatch x = PadLatents(noise, latent_dim);
+  // What every step shares: the latents' positions, the timestep tokens of all the steps (one
+  // batch) and the rows' text tokens with their key padding (timestep and latent tokens added).
+  // When every request of the batch has as many words and latent rows as the others (e.g. K
+  // samples of one text), nothing is padded but the empty condition's words: the cond rows and
+  // the uncond rows (the begin token alone; its padded words never reached it) then run as two
+  // unmasked forwards, without computing padded tokens. Otherwise one forward of 2B rows with
+  // the key padding mask.
+  GeneratorNetImpl& model = *net;
+  const auto b = static_cast<std::int64_t>(count), l = x.x.size(1);
+  bool uniform = true;
+  for (size_t i = 1; i < count; ++i) {
+    uniform = uniform && words[i].rows() == words[0].rows() && noise[i].size(0) == noise[0].size(0);
+  }
+  const torch::Tensor positions = Positions(l, model.d);
+  const torch::Tensor time_tokens =
+      model.TimeTokens(torch::tensor(std::vector<std::int64_t>(timesteps.begin(), timesteps.end())));  // (steps, d)
+  const torch::Tensor cond_text = text.tokens.narrow(0, 0, b), uncond_text = text.tokens.narrow(0, b, b).narrow(1, 0, 1);
+  const torch::Tensor padding =
+      uniform ? torch::Tensor()
+              : torch::cat({torch::zeros({2 * b, 1}, torch::kBool), text.padding, torch::cat({x.valid, x.valid}, 0).lt(0.5)}, 1);
+  for (size_t k = 0; k < timesteps.size(); ++k) {
+    const int t = timesteps[k], t_prev = k + 1 < timesteps.size() ? timesteps[k + 1] : -1;
+    const DdimStep step = DdimStepCoefficients(schedule, t, t_prev);
+    const torch::Tensor time = time_tokens[static_cast<std::int64_t>(k)].view({1, 1, model.d});
+    torch::Tensor cond, uncond;
+    if (uniform) {
+      cond = model.DenoiseForSampling(torch::cat({time.expand({b, 1, model.d}), cond_text}, 1), x.x, positions, padding);
+      uncond = model.DenoiseForSampling(torch::cat({time.expand({b, 1, model.d}), uncond_text}, 1), x.x, positions, padding);
+    } else {
+      const torch::Tensor eps = model.DenoiseForSampling(torch::cat({time.expand({2 * b, 1, model.d}), text.tokens}, 1),
+                                                       torch::cat({x.x, x.x}, 0), positions, padding);
+      cond = eps.narrow(0, 0, b);
+      uncond = eps.narrow(0, b, b);
+    }
+    x.x = step.x_scale * x.x + step.eps_scale * (uncond + options.guidance * (cond - uncond));
+  }
+  for (size_t i = 0; i < count; ++i) {
+    const torch::Tensor z = x.x[static_cast<std::int64_t>(i)].narrow(0, 0, noise[i].size(0)) * std + mean;
+    out.push_back(MatrixFromTensor(z));
+  }
+  return out;
+}
+
 std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleRequest>& requests,
                                                      const SamplingOptions& options) const {
   if (options.steps < 1 || options.steps > kDiffusionTrainSteps / 2)
     ThrowInputError("--steps", 0, "expected 1 to 500 DDIM steps");
   if (!std::isfinite(options.guidance)) ThrowInputError("--guidance", 0, "expected a finite guidance scale");
   if (options.max_batch < 1) ThrowInputError("--batch", 0, "expected a sampling batch of at least 1");
+  if (options.threads < 1) ThrowInputError("--threads", 0, "expected at least 1 sampling thread");
   for (const SampleRequest& r : requests) CheckRows(r.rows);
-  c10::InferenceMode inference;
-  const std::vector<int> timesteps = DdimTimesteps(kDiffusionTrainSteps, options.steps);
-  const int latent_dim = impl_->header.latent_dim;
-  const torch::Tensor mean = FromEigen(impl_->header.latent_mean).to(torch::kFloat),
-                      std = FromEigen(impl_->header.latent_std).to(torch::kFloat);
   std::vector<Eigen::MatrixXd> out;
   for (size_t first = 0; first < requests.size(); first += static_cast<size_t>(options.max_batch)) {
     const size_t count = std::min(requests.size() - first, static_cast<size_t>(options.max_batch));
-    std::vector<torch::Tensor> noise;
-    std::vector<std::string> texts;
-    for (size_t i = first; i < first + count; ++i) {
-      noise.push_back(NoiseRows(LatentTokens(requests[i].rows), latent_dim, requests[i].noise_seed));
-      texts.push_back(requests[i].text);
+    // The batch in options.threads contiguous shares side by side, the first on this thread
+    // (the installed OpenBLAS is serial, so this is the only way a second core helps a batch).
+    const size_t shares = std::min(count, static_cast<size_t>(options.threads));
+    std::vector<std::future<std::vector<Eigen::MatrixXd>>> others;
+    std::vector<size_t> bounds{first};
+    for (size_t k = 1; k <= shares; ++k) bounds.push_back(first + count * k / shares);
+    for (size_t k = 1; k < shares; ++k) {
+      others.push_back(std::async(std::launch::async, [&, k] {
+        return impl_->SampleBatch(requests, bounds[k], bounds[k + 1] - bounds[k], options);
+      }));
     }
-    const std::vector<MatrixRXf> words = impl_->TextWords(texts);
-    std::vector<const MatrixRXf*> pointers;
-    for (const MatrixRXf& w : words) pointers.push_back(&w);
-    pointers.resize(2 * count, nullptr);  // the empty conditions
-    const EncodedText text = impl_->Encode(MakeTextBatch(pointers, impl_->header.word_dim));
-    LatentBatch x = PadLatents(noise, latent_dim);
-    // What every step shares: the latents' positions, the timestep tokens of all the steps (one
-    // batch) and the rows' text tokens with their key padding (timestep and latent tokens added).
-    // When every request of the batch has as many words and latent rows as the others (e.g. K
-    // samples of one text), nothing is padded but the empty condition's words: the cond rows and
-    // the uncond rows (the begin token alone; its padded words never reached it) then run as two
-    // unmasked forwards, without computing padded tokens. Otherwise one forward of 2B rows with
-    // the key padding mask.
-    GeneratorNetImpl& net = *impl_->net;
-    const auto b = static_cast<std::int64_t>(count), l = x.x.size(1);
-    bool uniform = true;
-    for (size_t i = 1; i < count; ++i) {
-      uniform = uniform && words[i].rows() == words[0].rows() && noise[i].size(0) == noise[0].size(0);
-    }
-    const torch::Tensor positions = Positions(l, net.d);
-    const torch::Tensor time_tokens =
-        net.TimeTokens(torch::tensor(std::vector<std::int64_t>(timesteps.begin(), timesteps.end())));  // (steps, d)
-    const torch::Tensor cond_text = text.tokens.narrow(0, 0, b), uncond_text = text.tokens.narrow(0, b, b).narrow(1, 0, 1);
-    const torch::Tensor padding =
-        uniform ? torch::Tensor()
-                : torch::cat({torch::zeros({2 * b, 1}, torch::kBool), text.padding, torch::cat({x.valid, x.valid}, 0).lt(0.5)}, 1);
-    for (size_t k = 0; k < timesteps.size(); ++k) {
-      const int t = timesteps[k], t_prev = k + 1 < timesteps.size() ? timesteps[k + 1] : -1;
-      const DdimStep step = DdimStepCoefficients(impl_->schedule, t, t_prev);
-      const torch::Tensor time = time_tokens[static_cast<std::int64_t>(k)].view({1, 1, net.d});
-      torch::Tensor cond, uncond;
-      if (uniform) {
-        cond = net.DenoiseForSampling(torch::cat({time.expand({b, 1, net.d}), cond_text}, 1), x.x, positions, padding);
-        uncond = net.DenoiseForSampling(torch::cat({time.expand({b, 1, net.d}), uncond_text}, 1), x.x, positions, padding);
-      } else {
-        const torch::Tensor eps = net.DenoiseForSampling(torch::cat({time.expand({2 * b, 1, net.d}), text.tokens}, 1),
-                                                         torch::cat({x.x, x.x}, 0), positions, padding);
-        cond = eps.narrow(0, 0, b);
-        uncond = eps.narrow(0, b, b);
-      }
-      x.x = step.x_scale * x.x + step.eps_scale * (uncond + options.guidance * (cond - uncond));
-    }
-    for (size_t i = 0; i < count; ++i) {
-      const torch::Tensor z = x.x[static_cast<std::int64_t>(i)].narrow(0, 0, noise[i].size(0)) * std + mean;
-      out.push_back(MatrixFromTensor(z));
+    std::vector<Eigen::MatrixXd> mine = impl_->SampleBatch(requests, bounds[0], bounds[1] - bounds[0], options);
+    std::move(mine.begin(), mine.end(), std::back_inserter(out));
+    for (auto& share : others) {
+      std::vector<Eigen::MatrixXd> theirs = share.get();
+      std::move(theirs.begin(), theirs.end(), std::back_inserter(out));
     }
   }
   return out;

@@ -111,6 +111,10 @@ struct SamplingOptions {
   int steps = kDdimSampleSteps;
   double guidance = kGuidanceScale;
   int max_batch = 32;  // requests per batched sampling run (2x that many rows per forward)
+  // Threads a batch is split over (contiguous shares sampled side by side; torch's own
+  // intra-op threads are best left at 1 then). A sample may differ in its last float bits with
+  // another split, as with another batch around it.
+  int threads = 1;
 };
 
 // A noised latent sequence (normalised units, rows x latent_dim) at timestep t, for PredictNoise.

@@ -304,6 +304,36 @@ TEST(LatentDiffusion, TheSamplersFusedDenoiserEqualsTheModules) {
   EXPECT_LT(worst, 1e-4);
 }
 
+// A batch split over sampling threads gives each request its own sample, in the request order,
+// equal to the one-thread batch to float rounding, and the same bits for the same split.
+TEST(LatentDiffusion, ABatchSplitOverThreadsSamplesWhatOneThreadDoes) {
+  const std::string dir = test::TempDir();
+  TrainTiny(TinyOptions(3, 1), dir + "/mg.ckpt");
+  const MotionGenerator mg = MotionGenerator::Load(dir + "/mg.ckpt", Vectors());
+  const std::vector<SampleRequest> mixed{
+      {"a person walks in a circle", 7, 1}, {"", 3, 2}, {"someone jumps", 5, 3}, {"a person waves", 6, 4}, {"a person sits", 4, 5}};
+  const std::vector<SampleRequest> uniform(5, SampleRequest{"a person walks forward", 6, 1});
+  for (const std::vector<SampleRequest>* requests : {&mixed, &uniform}) {
+    SamplingOptions options;
+    options.steps = 8;
+    const std::vector<Eigen::MatrixXd> one = mg.Sample(*requests, options);
+    for (int threads : {2, 3}) {
+      options.threads = threads;
+      const std::vector<Eigen::MatrixXd> split = mg.Sample(*requests, options);
+      ASSERT_EQ(split.size(), one.size());
+      for (size_t i = 0; i < one.size(); ++i) {
+        ASSERT_EQ(split[i].rows(), (*requests)[i].rows) << i;
+        EXPECT_LT((split[i] - one[i]).cwiseAbs().maxCoeff(), 1e-4 * (1.0 + one[i].cwiseAbs().maxCoeff())) << threads << " threads, " << i;
+      }
+      const std::vector<Eigen::MatrixXd> again = mg.Sample(*requests, options);
+      for (size_t i = 0; i < one.size(); ++i) EXPECT_TRUE(again[i] == split[i]) << threads << " threads, " << i;
+    }
+  }
+  SamplingOptions none;
+  none.threads = 0;
+  EXPECT_THROW(mg.Sample(mixed, none), InputError);
+}
+
 TEST(LatentDiffusion, SameSeedSameSamplesOtherSeedOtherSamples) {
   const std::string dir = test::TempDir();
   TrainTiny(TinyOptions(4), dir + "/a.ckpt");

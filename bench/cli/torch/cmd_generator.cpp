@@ -267,14 +267,13 @@ struct GenerateArgs {
   std::string mg, out, word_vectors, dataset;
   generator::GenerateOptions options;
   generator::SplitGenerateOptions split;  // with --dataset
-  int threads = 1;
 };
 
 void RunGenerateSplit(GenerateArgs& args) {
   if (!args.options.text.empty()) ThrowInputError("TEXT", 0, "give either a text or --dataset, not both");
   if (args.options.seconds != 0.0) ThrowInputError("--seconds", 0, "with --dataset the lengths are the captions' ranges");
   if (args.options.count != 1) ThrowInputError("--n", 0, "with --dataset use --replications (draws per caption)");
-  generator::MotionGenerator::SetThreads(args.threads);
+  generator::MotionGenerator::SetThreads(1);  // the sampler's own threads split the batches
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
   if (args.mg.empty()) args.mg = FindProjectFile(generator::kDefaultGenerator);
   motion::LoadOptions load;
@@ -321,7 +320,7 @@ void RunGenerate(GenerateArgs& args) {
   if (generator::SplitCaptionWords(args.options.text).empty()) {
     ThrowInputError("TEXT", 0, "expected a text with at least one word, e.g. \"a person walks forward\"");
   }
-  generator::MotionGenerator::SetThreads(args.threads);
+  generator::MotionGenerator::SetThreads(1);  // the sampler's own threads split the batches
   const evaluator::WordVectors vectors = evaluator::WordVectors::Load(evaluator::FindWordVectors(args.word_vectors));
   if (args.mg.empty()) args.mg = FindProjectFile(generator::kDefaultGenerator);
   const generator::MotionGenerator mg = generator::MotionGenerator::Load(args.mg, vectors);
@@ -361,7 +360,7 @@ void AddGenerateCommand(CLI::App& app) {
   cmd->add_option("--seed", args->options.seed, "seed (same seed -> identical files)")->capture_default_str();
   cmd->add_option("--steps", args->options.sampling.steps, "DDIM steps")->capture_default_str();
   cmd->add_option("--guidance", args->options.sampling.guidance, "classifier-free guidance scale")->capture_default_str();
-  cmd->add_option("--threads", args->threads, "torch threads")->capture_default_str();
+  cmd->add_option("--threads", args->options.sampling.threads, "sampling threads (each batch split over them)")->capture_default_str();
   cmd->add_option("--word-vectors", args->word_vectors, "word-vector file (default data/wordvec/wink_sg100d_50k.bin; must be the one the checkpoint was trained with)");
   cmd->add_flag("--overwrite", args->options.overwrite, "replace an existing output directory");
   cmd->callback([args] { RunGenerate(*args); });
