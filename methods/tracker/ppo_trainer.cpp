@@ -307,10 +307,11 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
       summary.resumed_from = position.epoch;
     }
   if (summary.resumed_from < 0 && !options.init_from.empty()) {
-    // A warm start: another run's actor, critic, observation statistics and adapted learning
-    // rate; a fresh optimizer, log and environment. The networks must have this run's sizes.
-    // (Starting at the config's rate instead jolts the policy: a fresh Adam's first steps are
-    // full-size in every weight, and the warm-started full runs began with KL 4 to 5.)
+    // A warm start: another run's actor, critic, observation statistics and, when this run
+    // adapts its rate, the other's adapted learning rate (a fixed rate stays the config's); a
+    // fresh optimizer, log and environment. The networks must have this run's sizes.
+    // (Starting an adaptive run at the config's rate jolts the policy: a fresh Adam's first steps
+    // are full-size in every weight, and the warm-started full runs began with KL 4 to 5.)
     const training::SavedState other = training::LoadStateOfAnyRun(options.init_from);
     std::istringstream in(other.payload);
     torch::serialize::InputArchive archive;
@@ -322,7 +323,8 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     const auto expected = shapes();
     try {
       archive.load_from(in);
-      learning_rate = load_networks(archive);
+      const double adapted_rate = load_networks(archive);
+      if (c.adaptive_learning_rate) learning_rate = adapted_rate;
     } catch (const c10::Error& e) {
       throw InputError(options.init_from + ": not a tracker state (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
     }

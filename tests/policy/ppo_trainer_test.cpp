@@ -132,13 +132,19 @@ TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   // was written), not with a fresh run's full-rate jolt (0.061; 0.055 for the warm start before
   // it read the rate).
   EXPECT_LT(warm.log.front().kl, 0.5 * fresh_run.log.front().kl);
-
-  // Networks of other sizes are refused, naming the state.
+  EXPECT_NE(warm.log.front().learning_rate, 1e-3);
   std::string text;
   {
     std::ifstream in(config);
     text.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   }
+  // A run of a fixed rate keeps its own rate.
+  std::string fixed = text;
+  fixed.replace(fixed.find("[ppo]\n"), 6, "[ppo]\nadaptive_learning_rate = false\nlearning_rate = 0.0003\n");
+  std::ofstream(dir + "/fixed.toml") << fixed;
+  EXPECT_EQ(Train(dir + "/fixed.toml", dir + "/fixed", 1, nullptr, nullptr, dir + "/source/state.bin").log.front().learning_rate, 3e-4);
+
+  // Networks of other sizes are refused, naming the state.
   text.replace(text.find("actor_hidden = [32, 32]"), 23, "actor_hidden = [16, 16]");
   std::ofstream(dir + "/small.toml") << text;
   try {
