@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs the Debian (bookworm) packages RoboForge Bench builds with. Run as root.
-# libopenblas0-serial: libtorch's matrix products go through libblas.so.3, which is otherwise
-# Debian's unoptimised reference BLAS (the motion VAE trained 6x slower on it); the serial build
-# keeps one BLAS thread, so torch's thread count alone decides the results.
+# libopenblas0-pthread: libtorch's matrix products go through libblas.so.3, which is otherwise
+# Debian's unoptimised reference BLAS (the motion VAE trained 6x slower on it). The code pins it
+# to one BLAS thread (methods/training/torch/torch_threads.h), so torch's thread count alone
+# decides the results; unlike the serial build it is safe to call from two threads at once,
+# which the generator's sampler does.
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build ccache clang libclang-rt-14-dev pkg-config
@@ -10,7 +12,7 @@ packages=(
   libmujoco-dev libmujoco-samples libqhull-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   libspdlog-dev libfmt-dev libzip-dev libtorch-dev
-  libopenblas0-serial
+  libopenblas0-pthread
 )
 missing=()
 for p in "${packages[@]}"; do

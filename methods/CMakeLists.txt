@@ -10,7 +10,7 @@ if(RFB_WITH_TORCH)
   rfb_library(rfb_training_torch DIRS training/torch DEPS rfb_training ${TORCH_LIBRARIES})
   # The learned parts; their headers expose plain types, only their .cpp files include torch.
   rfb_library(rfb_evaluator DIRS evaluator DEPS rfb_motion rfb_training rfb_training_torch ${TORCH_LIBRARIES})
-  rfb_library(rfb_tracker DIRS tracker DEPS rfb_engines rfb_motion rfb_retarget rfb_metrics rfb_ppopt rfb_training ${TORCH_LIBRARIES})
+  rfb_library(rfb_tracker DIRS tracker DEPS rfb_engines rfb_motion rfb_retarget rfb_metrics rfb_ppopt rfb_training rfb_training_torch ${TORCH_LIBRARIES})
   # The generator reads the evaluator's word-vector files and records its training clips as the
   # evaluator does (training_record.h); it shares no weights with it.
   rfb_library(rfb_generator DIRS generator DEPS rfb_motion rfb_training rfb_training_torch rfb_evaluator ${TORCH_LIBRARIES})

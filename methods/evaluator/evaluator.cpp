@@ -19,6 +19,7 @@
 #include "methods/evaluator/training_record.h"
 #include "methods/training/resumable_training.h"
 #include "methods/training/torch/torch_state.h"
+#include "methods/training/torch/torch_threads.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/hash.h"
@@ -291,7 +292,7 @@ Evaluator::~Evaluator() = default;
 Evaluator::Evaluator(Evaluator&&) noexcept = default;
 Evaluator& Evaluator::operator=(Evaluator&&) noexcept = default;
 
-void Evaluator::SetThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
+void Evaluator::SetThreads(int threads) { training::SetTorchThreads(threads); }
 int Evaluator::Threads() { return torch::get_num_threads(); }
 
 const Eigen::VectorXd& Evaluator::mean() const { return impl_->mean; }
@@ -457,7 +458,7 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
     ThrowInputError(first.root + "/train.txt", 0, "expected at least one batch of " + std::to_string(options.batch_size) + " caption pairs");
   }
 
-  torch::set_num_threads(std::max(1, options.threads));
+  training::SetTorchThreads(options.threads);
   torch::manual_seed(options.seed);
   Header header{config, static_cast<int>(clips.front().cols()), vectors.dim(), vectors.checksum(), first.mean, first.std, training_clips};
   Net net(header.input_dim, header.word_dim, config, options.dropout);

@@ -24,6 +24,7 @@
 #include "methods/evaluator/training_record.h"
 #include "methods/generator/torch_support.h"
 #include "methods/training/torch/torch_state.h"
+#include "methods/training/torch/torch_threads.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/hash.h"
@@ -536,7 +537,7 @@ MotionGenerator::~MotionGenerator() = default;
 MotionGenerator::MotionGenerator(MotionGenerator&&) noexcept = default;
 MotionGenerator& MotionGenerator::operator=(MotionGenerator&&) noexcept = default;
 
-void MotionGenerator::SetThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
+void MotionGenerator::SetThreads(int threads) { training::SetTorchThreads(threads); }
 const MotionVae& MotionGenerator::vae() const { return *impl_->vae; }
 const DenoiserConfig& MotionGenerator::config() const { return impl_->header.config; }
 const Eigen::VectorXd& MotionGenerator::latent_mean() const { return impl_->header.latent_mean; }
@@ -627,7 +628,7 @@ DiffusionTrainSummary MotionGenerator::Train(const motion::Dataset& dataset, con
     ThrowInputError(dataset.root + "/train.txt", 0, "expected a non-empty train split");
   if (!std::filesystem::is_regular_file(vae_checkpoint))
     ThrowInputError(vae_checkpoint, 0, "motion VAE checkpoint not found");
-  torch::set_num_threads(std::max(1, options.threads));
+  training::SetTorchThreads(options.threads);
   Header header;
   header.vae_bytes = ReadFileToString(vae_checkpoint);
   const MotionVae vae = MotionVae::FromCheckpointBytes(header.vae_bytes, vae_checkpoint);
@@ -657,7 +658,7 @@ DiffusionTrainSummary MotionGenerator::Finetune(const std::string& mg_checkpoint
                                                 const evaluator::WordVectors& vectors,
                                                 const DiffusionTrainOptions& options, const std::string& out) {
   const auto start_time = std::chrono::steady_clock::now();
-  torch::set_num_threads(std::max(1, options.threads));
+  training::SetTorchThreads(options.threads);
   MotionGenerator base = Load(mg_checkpoint, vectors);
   std::vector<std::string> ids;
   for (const motion::MotionClip& clip : data.clips) ids.push_back(clip.id);
@@ -789,8 +790,9 @@ std::vector<Eigen::MatrixXd> MotionGenerator::Sample(const std::vector<SampleReq
   for (size_t first = 0; first < requests.size(); first += static_cast<size_t>(options.max_batch)) {
     const size_t count = std::min(requests.size() - first, static_cast<size_t>(options.max_batch));
     // The batch in options.threads contiguous shares side by side, the first on this thread
-    // (the installed OpenBLAS is serial, so this is the only way a second core helps a batch).
-    const size_t shares = std::min(count, static_cast<size_t>(options.threads));
+    // (BLAS runs one thread: training/torch/torch_threads.h). On a BLAS that is not safe to call
+    // from two threads, one share.
+    const size_t shares = training::BlasAllowsConcurrentCalls() ? std::min(count, static_cast<size_t>(options.threads)) : 1;
     std::vector<std::future<std::vector<Eigen::MatrixXd>>> others;
     std::vector<size_t> bounds{first};
     for (size_t k = 1; k <= shares; ++k) bounds.push_back(first + count * k / shares);

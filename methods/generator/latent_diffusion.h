@@ -113,7 +113,8 @@ struct SamplingOptions {
   int max_batch = 32;  // requests per batched sampling run (2x that many rows per forward)
   // Threads a batch is split over (contiguous shares sampled side by side; torch's own
   // intra-op threads are best left at 1 then). A sample may differ in its last float bits with
-  // another split, as with another batch around it.
+  // another split, as with another batch around it. One share on OpenBLAS's serial build, which
+  // is not safe from two threads (training::BlasAllowsConcurrentCalls).
   int threads = 1;
 };
 

@@ -19,6 +19,7 @@
 #include "methods/generator/torch_support.h"
 #include "methods/training/resumable_training.h"
 #include "methods/training/torch/torch_state.h"
+#include "methods/training/torch/torch_threads.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/hash.h"
@@ -286,7 +287,7 @@ MotionVae::~MotionVae() = default;
 MotionVae::MotionVae(MotionVae&&) noexcept = default;
 MotionVae& MotionVae::operator=(MotionVae&&) noexcept = default;
 
-void MotionVae::SetThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
+void MotionVae::SetThreads(int threads) { training::SetTorchThreads(threads); }
 const VaeConfig& MotionVae::config() const { return impl_->header.config; }
 int MotionVae::window() const { return impl_->header.window; }
 int MotionVae::feature_dim() const { return impl_->header.feature_dim; }
@@ -427,7 +428,7 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
   const int dim = static_cast<int>(clips.front().size(1));
   const torch::Tensor mean_t = FromEigen(dataset.mean).to(torch::kFloat), std_t = FromEigen(dataset.std).to(torch::kFloat);
 
-  torch::set_num_threads(std::max(1, options.threads));
+  training::SetTorchThreads(options.threads);
   torch::manual_seed(options.seed);
   Header header{config, dim, options.window, dataset.mean, dataset.std};
   VaeNet net(dim, config);

@@ -13,6 +13,7 @@
 
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/training/resumable_training.h"
+#include "methods/training/torch/torch_threads.h"
 #include "methods/training/training_curves.h"
 #include "sim/env/toml_reader.h"
 #include "sim/env/tracking_env.h"
@@ -230,7 +231,7 @@ PpoConfig LoadPpoConfig(const std::string& path) {
 PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::RobotModel& model, std::vector<sim::ReferenceClip> clips,
                         const PpoConfig& c, const PpoRunOptions& options) {
   const auto start = Clock::now();
-  at::set_num_threads(std::max(1, c.threads));  // the PPO update and inference use the cores the worlds use between updates
+  training::SetTorchThreads(c.threads);  // the PPO update and inference use the cores the worlds use between updates
   torch::manual_seed(options.seed);
   fs::create_directories(options.run_dir);
   const std::string state_path = (fs::path(options.run_dir) / "state.bin").string();

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "methods/training/torch/torch_threads.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 
@@ -69,7 +70,7 @@ TorchScriptPolicy::TorchScriptPolicy(const std::string& path, const TorchPolicyO
   Impl& m = *impl_;
   m.path = path;
   if (!std::filesystem::exists(path)) throw InputError(path + ": no such policy file");
-  if (options.threads > 0) at::set_num_threads(options.threads);
+  if (options.threads > 0) training::SetTorchThreads(options.threads);
   // The plain interpreter: the optimising executor would run its first calls unfused and the
   // later ones fused, and a policy must give the same numbers in every episode.
   torch::jit::setGraphExecutorOptimize(false);

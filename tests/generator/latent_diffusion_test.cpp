@@ -15,6 +15,7 @@
 
 #include "methods/evaluator/word_vectors.h"
 #include "methods/motion/corpus.h"
+#include "methods/training/torch/torch_threads.h"
 #include "sim/util/error.h"
 #include "tests/test_support.h"
 
@@ -332,6 +333,25 @@ TEST(LatentDiffusion, ABatchSplitOverThreadsSamplesWhatOneThreadDoes) {
   SamplingOptions none;
   none.threads = 0;
   EXPECT_THROW(mg.Sample(mixed, none), InputError);
+}
+
+// The same at the committed generator's sizes, where the matrix products are large enough for
+// BLAS's shared buffers to matter: OpenBLAS's serial build, called from two sampling threads at
+// once, returned samples off by up to 5.7 (values up to 15.6) and different in every run.
+TEST(LatentDiffusion, TheCommittedGeneratorSamplesOnTwoThreadsAsOnOne) {
+  EXPECT_TRUE(training::BlasAllowsConcurrentCalls()) << "OpenBLAS's serial build is loaded: .ci/install-deps.sh installs libopenblas0-pthread";
+  const MotionGenerator mg = MotionGenerator::Load(test::SourcePath("data/generator/mg_quick.ckpt"), Vectors());
+  MotionGenerator::SetThreads(1);
+  const std::vector<SampleRequest> requests(16, SampleRequest{"a person walks forward and then turns around", 50, 3});
+  SamplingOptions options;
+  options.steps = 10;
+  const std::vector<Eigen::MatrixXd> one = mg.Sample(requests, options);
+  options.threads = 2;
+  const std::vector<Eigen::MatrixXd> two = mg.Sample(requests, options), again = mg.Sample(requests, options);
+  for (size_t i = 0; i < one.size(); ++i) {
+    EXPECT_LT((two[i] - one[i]).cwiseAbs().maxCoeff(), 1e-4 * (1.0 + one[i].cwiseAbs().maxCoeff())) << i;
+    EXPECT_TRUE(again[i] == two[i]) << i;
+  }
 }
 
 TEST(LatentDiffusion, SameSeedSameSamplesOtherSeedOtherSamples) {
