@@ -1,7 +1,6 @@
 // The only translation unit of the policy runner that includes libtorch.
 #include "methods/tracker/torchscript_policy.h"
 
-#include <ATen/Parallel.h>
 #include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/script.h>
 
