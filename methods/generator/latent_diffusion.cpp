@@ -406,6 +406,7 @@ DiffusionTrainSummary RunTraining(const Header& header, GeneratorNet net, const 
                      static_cast<double>(set.clips.size()),
                      static_cast<double>(set.captions),
                      static_cast<double>(header.word_dim)};
+  if (options.cosine_decay) run_key.numbers.push_back(options.loop.epochs);  // every epoch's rate depends on it (a constant-rate key is unchanged)
   run_key.text = header.config.Text() + " " + run_text + " latents " +
                  HashText(HashVector(header.latent_mean) ^ HashVector(header.latent_std)) + " vae " +
                  HashText(Fnv1a(header.vae_bytes));
@@ -429,6 +430,7 @@ DiffusionTrainSummary RunTraining(const Header& header, GeneratorNet net, const 
   net->train();
   std::vector<int> order(set.clips.size());
   auto begin_epoch = [&](int epoch) {
+    if (options.cosine_decay) training::SetLearningRate(optimizer, training::CosineDecayLearningRate(options.learning_rate, epoch, options.loop.epochs));
     std::mt19937_64 order_rng(BatchSeed(options.seed, epoch, -1));
     std::iota(order.begin(), order.end(), 0);
     for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[UniformBelow(order_rng, i + 1)]);

@@ -78,6 +78,7 @@ struct DiffusionTrainOptions {
   std::uint64_t seed = 0;
   int batch_size = 32;
   double learning_rate = 2e-4;  // AdamW (MLD: 1e-4 over thousands of GPU epochs)
+  bool cosine_decay = false;    // the rate decays along a cosine over loop.epochs (training::CosineDecayLearningRate)
   double weight_decay = 0.0;
   double caption_dropout = kCaptionDropout;
   double word_dropout = 0.1;

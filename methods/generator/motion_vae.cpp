@@ -438,6 +438,7 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
   run_key.numbers = {static_cast<double>(options.seed), options.learning_rate, options.weight_decay, static_cast<double>(options.batch_size),
                      static_cast<double>(options.window), options.joint_weight, options.kl_weight, static_cast<double>(clips.size()),
                      static_cast<double>(dim), config.dropout};
+  if (options.cosine_decay) run_key.numbers.push_back(options.epochs);  // every epoch's rate depends on it (a constant-rate key is unchanged)
   run_key.text = config.Text() + " mean " +
                  HashText(Fnv1a(std::string_view(reinterpret_cast<const char*>(dataset.mean.data()), sizeof(double) * dataset.mean.size())));
   const int batches = static_cast<int>(clips.size()) / options.batch_size;
@@ -477,6 +478,7 @@ VaeTrainSummary MotionVae::Train(const motion::Dataset& dataset, const VaeConfig
   net->train();
   std::vector<int> order(clips.size());
   auto begin_epoch = [&](int epoch) {
+    if (options.cosine_decay) training::SetLearningRate(optimizer, training::CosineDecayLearningRate(options.learning_rate, epoch, options.epochs));
     // The epoch's order depends only on (seed, epoch).
     std::mt19937_64 order_rng(BatchSeed(options.seed, epoch, -1));
     std::iota(order.begin(), order.end(), 0);

@@ -80,6 +80,9 @@ struct VaeTrainOptions {
   // AdamW (MLD: 1e-4 for thousands of epochs on a GPU); a CPU run affords tens of epochs, so the
   // default is higher.
   double learning_rate = 3e-4;
+  // The rate decays along a cosine over `epochs` (training::CosineDecayLearningRate) instead of
+  // staying constant: how a run ends converged rather than at a constant rate's noise floor.
+  bool cosine_decay = false;
   double weight_decay = 0.0;
   int window = 64;  // frames per training crop, a multiple of 4
   double joint_weight = 1.0;

@@ -1,6 +1,7 @@
 #include "methods/training/resumable_training.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -104,6 +105,11 @@ LoopResult RunEpochs(const LoopOptions& options, const Position& start, const st
   }
   result.seconds = elapsed();
   return result;
+}
+
+double CosineDecayLearningRate(double base, int epoch, int epochs) {
+  if (epochs < 1) return base;
+  return base * 0.5 * (1.0 + std::cos(M_PI * static_cast<double>(epoch) / static_cast<double>(epochs)));
 }
 
 }  // namespace rfb::training

@@ -82,4 +82,11 @@ LoopResult RunEpochs(const LoopOptions& options, const Position& start, const st
                      const std::function<double(int epoch, int batch)>& train_batch,
                      const std::function<void(const Position& position, bool epoch_finished)>& save);
 
+// The learning rate of epoch `epoch` (0-based) of `epochs` under a cosine decay from `base`
+// towards 0: base * (1 + cos(pi * epoch / epochs)) / 2, so base in the first epoch and about
+// base * 2.5 / epochs^2 in the last. A run with it ends with small steps, where a constant rate
+// leaves the loss at the noise floor that rate allows. The rate depends on `epochs`: a trainer
+// puts it in its RunKey, so such a state resumes only with the same number of epochs.
+double CosineDecayLearningRate(double base, int epoch, int epochs);
+
 }  // namespace rfb::training

@@ -413,6 +413,32 @@ TEST(LatentDiffusion, InterruptedGlobalLatentRunResumesToTheSameWeights) {
   ExpectInterruptedRunResumesToTheSameWeights(TrainTinyGlobal);
 }
 
+TEST(LatentDiffusion, ACosineDecayRunResumesExactlyAndOnlyWithItsEpochs) {
+  const std::string dir = test::TempDir();
+  DiffusionTrainOptions cosine = TinyOptions(7);
+  cosine.cosine_decay = true;
+  TrainTiny(cosine, dir + "/straight.ckpt");
+  TrainTiny(TinyOptions(7), dir + "/constant.ckpt");
+  const auto straight = Probe(MotionGenerator::Load(dir + "/straight.ckpt", Vectors()));
+  EXPECT_FALSE(straight == Probe(MotionGenerator::Load(dir + "/constant.ckpt", Vectors()))) << "the decay changed nothing";
+
+  std::atomic<bool> stop{false};
+  DiffusionTrainOptions options = cosine;
+  options.loop.stop = &stop;
+  options.loop.progress_every = 1;
+  options.loop.progress = [&](int epoch, int, int batch, int, double, double) {
+    if (epoch == 2 && batch == 1) stop = true;  // progress counts epochs from 1: in the second, at half the first rate
+  };
+  EXPECT_TRUE(TrainTiny(options, dir + "/resumed.ckpt").stopped);
+  stop = false;
+  options.loop.progress = nullptr;
+  EXPECT_EQ(TrainTiny(options, dir + "/resumed.ckpt").resumed_epoch, 1);
+  EXPECT_TRUE(straight == Probe(MotionGenerator::Load(dir + "/resumed.ckpt", Vectors())));
+  DiffusionTrainOptions longer = cosine;
+  longer.loop.epochs = 3;
+  EXPECT_THROW(TrainTiny(longer, dir + "/resumed.ckpt"), InputError) << "every epoch's rate depends on the number of epochs";
+}
+
 TEST(LatentDiffusion, DenoiserLossFallsOnATinyOverfitSet) {
   const std::string dir = test::TempDir();
   DiffusionTrainOptions options = TinyOptions(8, 1);

@@ -225,6 +225,33 @@ TEST(MotionVae, InterruptedRunResumesToTheSameWeights) {
   EXPECT_THROW(TrainTiny(Tiny(), other, dir + "/resumed.ckpt"), InputError);
 }
 
+TEST(MotionVae, ACosineDecayRunResumesExactlyAndOnlyWithItsEpochs) {
+  const std::string dir = test::TempDir();
+  VaeTrainOptions cosine = TinyOptions(7);
+  cosine.cosine_decay = true;
+  TrainTiny(Tiny(), cosine, dir + "/straight.ckpt");
+  TrainTiny(Tiny(), TinyOptions(7), dir + "/constant.ckpt");
+  const Eigen::MatrixXd straight = Probe(MotionVae::Load(dir + "/straight.ckpt"));
+  EXPECT_GT((straight - Probe(MotionVae::Load(dir + "/constant.ckpt"))).norm(), 1e-6) << "the decay changed nothing";
+
+  std::atomic<bool> stop{false};
+  VaeTrainOptions options = cosine;
+  options.stop = &stop;
+  options.progress_every = 1;
+  options.progress = [&](int epoch, int, int batch, int, double, double) {
+    if (epoch == 2 && batch == 2) stop = true;  // progress counts epochs from 1: in the second, at half the first rate
+  };
+  EXPECT_TRUE(TrainTiny(Tiny(), options, dir + "/resumed.ckpt").stopped);
+  stop = false;
+  options.progress = nullptr;
+  EXPECT_EQ(TrainTiny(Tiny(), options, dir + "/resumed.ckpt").resumed_epoch, 1);
+  EXPECT_TRUE(straight == Probe(MotionVae::Load(dir + "/resumed.ckpt")));
+  // Every epoch's rate depends on the number of epochs: a state of 2 does not go on to 3.
+  VaeTrainOptions longer = cosine;
+  longer.epochs = 3;
+  EXPECT_THROW(TrainTiny(Tiny(), longer, dir + "/resumed.ckpt"), InputError);
+}
+
 TEST(MotionVae, AWarmStartBeginsWithTheOtherCheckpointsWeights) {
   const std::string dir = test::TempDir();
   TrainTiny(Tiny(), TinyOptions(7, 3), dir + "/first.ckpt");

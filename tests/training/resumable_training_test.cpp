@@ -157,5 +157,13 @@ TEST(TrainingLoop, AStateAtOrBeyondTheEpochsTrainsNothing) {
   EXPECT_EQ(result.epochs_done, 4);
 }
 
+TEST(TrainingLoop, CosineDecayStartsAtTheBaseRateAndHalvesAtMidway) {
+  // base * (1 + cos(pi * e / E)) / 2 for E = 4: 1, (1 + 1/sqrt 2) / 2, 1/2, (1 - 1/sqrt 2) / 2.
+  EXPECT_DOUBLE_EQ(CosineDecayLearningRate(2e-4, 0, 4), 2e-4);
+  EXPECT_NEAR(CosineDecayLearningRate(2e-4, 1, 4), 2e-4 * 0.8535533905932737, 1e-18);
+  EXPECT_NEAR(CosineDecayLearningRate(2e-4, 2, 4), 1e-4, 1e-18);
+  EXPECT_NEAR(CosineDecayLearningRate(2e-4, 3, 4), 2e-4 * 0.1464466094067262, 1e-18);
+}
+
 }  // namespace
 }  // namespace rfb::training

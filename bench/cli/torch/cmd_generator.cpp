@@ -1,4 +1,4 @@
-// rfb generator train-vae --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X]
+// rfb generator train-vae --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B] [--lr X] [--cosine-decay]
 //     [--weight-decay X] [--window W] [--joint-weight X] [--kl-weight X] [--threads T]
 //     [--model-dim N --layers N --heads N --ff-dim N --latent-dim N --dropout X | --paper-sizes]
 //     [--global-tokens N] [--no-resume] [--init-from VAE_CKPT]
@@ -16,7 +16,7 @@
 //   root trajectory integrated from the reconstructed velocities, drift included) and of the
 //   joints relative to the root joint. OUT can be scored with `rfb eval gen --dataset DIR --motions OUT`.
 // rfb generator train-mg --vae VAE --dataset DIR --out CKPT [--epochs N] [--seed S] [--batch B]
-//     [--lr X] [--weight-decay X] [--caption-dropout X] [--word-dropout X] [--threads T]
+//     [--lr X] [--cosine-decay] [--weight-decay X] [--caption-dropout X] [--word-dropout X] [--threads T]
 //     [--model-dim N --layers N --text-layers N --heads N --ff-dim N --dropout X]
 //     [--word-vectors FILE] [--no-resume]
 //   trains the motion generator's text encoder and latent denoiser (methods/generator/
@@ -255,6 +255,7 @@ void AddDiffusionTrainingOptions(CLI::App* cmd, DiffusionTrainArgs& a) {
   cmd->add_option("--seed", a.options.seed, "seed (same seed and threads 1 -> identical weights)")->capture_default_str();
   cmd->add_option("--batch", a.options.batch_size, "batch size (clips)")->capture_default_str();
   cmd->add_option("--lr", a.options.learning_rate, "AdamW learning rate (MLD: 1e-4)")->capture_default_str();
+  cmd->add_flag("--cosine-decay", a.options.cosine_decay, "decay the rate to 0 along a cosine over --epochs (a state then resumes only with the same --epochs)");
   cmd->add_option("--weight-decay", a.options.weight_decay, "AdamW weight decay")->capture_default_str();
   cmd->add_option("--caption-dropout", a.options.caption_dropout, "fraction of captions dropped (classifier-free guidance)")->capture_default_str();
   cmd->add_option("--word-dropout", a.options.word_dropout, "probability of a word's vector replaced by the unknown-word zero")->capture_default_str();
@@ -378,6 +379,8 @@ void AddGeneratorCommands(CLI::App& app) {
   train->add_option("--seed", train_args->options.seed, "seed (same seed and threads 1 -> identical weights)")->capture_default_str();
   train->add_option("--batch", train_args->options.batch_size, "batch size (clips)")->capture_default_str();
   train->add_option("--lr", train_args->options.learning_rate, "AdamW learning rate (MLD: 1e-4)")->capture_default_str();
+  train->add_flag("--cosine-decay", train_args->options.cosine_decay,
+                  "decay the rate to 0 along a cosine over --epochs (a state then resumes only with the same --epochs)");
   train->add_option("--weight-decay", train_args->options.weight_decay, "AdamW weight decay")->capture_default_str();
   train->add_option("--window", train_args->options.window, "frames per training crop (a multiple of 4)")->capture_default_str();
   train->add_option("--joint-weight", train_args->options.joint_weight, "weight of the joint-position loss")->capture_default_str();

@@ -57,4 +57,8 @@ void SaveModelCheckpoint(const std::string& path, torch::nn::Module& model,
   WriteFileAtomically(path, [&](std::ostream& stream) { archive.save_to(stream); });
 }
 
+void SetLearningRate(torch::optim::Optimizer& optimizer, double learning_rate) {
+  for (auto& group : optimizer.param_groups()) group.options().set_lr(learning_rate);
+}
+
 }  // namespace rfb::training

@@ -55,4 +55,7 @@ std::optional<LoadedModelState> LoadModelState(const std::string& path, const Ru
 void SaveModelCheckpoint(const std::string& path, torch::nn::Module& model,
                          const std::function<void(torch::serialize::OutputArchive& archive)>& write_header);
 
+// Sets the learning rate of every parameter group of `optimizer` (a schedule's rate of the epoch).
+void SetLearningRate(torch::optim::Optimizer& optimizer, double learning_rate);
+
 }  // namespace rfb::training
