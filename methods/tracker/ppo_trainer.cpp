@@ -9,7 +9,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <exception>
 #include <sstream>
+#include <thread>
 
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/training/resumable_training.h"
@@ -231,7 +233,12 @@ PpoConfig LoadPpoConfig(const std::string& path) {
 PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::RobotModel& model, std::vector<sim::ReferenceClip> clips,
                         const PpoConfig& c, const PpoRunOptions& options) {
   const auto start = Clock::now();
-  training::SetTorchThreads(c.threads);  // the PPO update and inference use the cores the worlds use between updates
+  // The update runs as `update_workers` side by side, each with whole networks of its own and a
+  // share of every minibatch (one intra-op thread each: torch splitting products across threads
+  // is far slower on these small matrices). OpenBLAS's serial build must not be called from two
+  // threads at once: there the update stays on one thread.
+  const int update_workers = training::BlasAllowsConcurrentCalls() ? std::max(1, c.threads) : 1;
+  training::SetTorchThreads(update_workers > 1 ? 1 : c.threads);
   torch::manual_seed(options.seed);
   fs::create_directories(options.run_dir);
   const std::string state_path = (fs::path(options.run_dir) / "state.bin").string();
@@ -251,6 +258,23 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
   for (const torch::Tensor& p : critic->parameters()) parameters.push_back(p);
   parameters.push_back(log_std);
   torch::optim::Adam optimizer(parameters, torch::optim::AdamOptions(c.learning_rate));
+  // The update's copies of the networks: worker 0 trains the networks themselves, worker k > 0
+  // its copy, whose weights are set to the networks' at the start of every minibatch.
+  struct Replica {
+    torch::nn::Sequential actor, critic;
+    torch::Tensor log_std;
+    std::vector<torch::Tensor> parameters;  // in the order of `parameters`
+  };
+  std::vector<Replica> replicas{{actor, critic, log_std, parameters}};
+  for (int k = 1; k < update_workers; ++k) {
+    Replica r{torch::nn::Sequential(std::dynamic_pointer_cast<torch::nn::SequentialImpl>(actor->clone())),
+              torch::nn::Sequential(std::dynamic_pointer_cast<torch::nn::SequentialImpl>(critic->clone())),
+              log_std.detach().clone().set_requires_grad(true), {}};
+    r.parameters = r.actor->parameters();
+    for (const torch::Tensor& p : r.critic->parameters()) r.parameters.push_back(p);
+    r.parameters.push_back(r.log_std);
+    replicas.push_back(std::move(r));
+  }
   Normalizer policy_norm(P), critic_norm(C);
   double learning_rate = c.learning_rate;
   sim::TrackingStep step;
@@ -498,46 +522,95 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     for (int epoch = 0; epoch < c.epochs; ++epoch) {
       const torch::Tensor order = torch::randperm(batch, gen, torch::kLong);
       for (int m = 0; m + minibatch <= batch; m += minibatch) {
-        const torch::Tensor idx = order.slice(0, m, m + minibatch);
-        const torch::Tensor mu = actor->forward(obs_flat.index({idx}));
-        const torch::Tensor stddev = log_std.exp();
-        const torch::Tensor actions = act_flat.index({idx});
-        const torch::Tensor logp = (-0.5 * ((actions - mu) / stddev).pow(2) - log_std - 0.5 * std::log(2.0 * M_PI)).sum(-1);
-        const torch::Tensor entropy = (0.5 + 0.5 * std::log(2.0 * M_PI) + log_std).sum().expand({minibatch});
-        const torch::Tensor value = critic->forward(critic_flat.index({idx})).squeeze(-1);
+        // Worker k takes samples [m + minibatch k / W, m + minibatch (k + 1) / W) of the minibatch
+        // and back-propagates its share of the minibatch's mean losses into its networks.
+        struct Share {
+          double policy_loss = 0.0, value_loss = 0.0, kl = 0.0;  // each weighted by the share's size
+          double entropy = 0.0;                                  // the policy's, the same in every share
+        };
+        std::vector<Share> shares(replicas.size());
+        {
+          torch::NoGradGuard guard;  // the copies start from the networks' weights (also after a resume or warm start)
+          for (size_t k = 1; k < replicas.size(); ++k)
+            for (size_t i = 0; i < parameters.size(); ++i) replicas[k].parameters[i].copy_(parameters[i]);
+        }
+        auto work = [&](int k) {
+          Replica& r = replicas[static_cast<size_t>(k)];
+          const int W = static_cast<int>(replicas.size());
+          const std::int64_t begin = m + static_cast<std::int64_t>(minibatch) * k / W, end = m + static_cast<std::int64_t>(minibatch) * (k + 1) / W;
+          const double weight = static_cast<double>(end - begin) / minibatch;
+          const torch::Tensor idx = order.slice(0, begin, end);
+          const torch::Tensor mu = r.actor->forward(obs_flat.index({idx}));
+          const torch::Tensor stddev = r.log_std.exp();
+          const torch::Tensor actions = act_flat.index({idx});
+          const torch::Tensor logp = (-0.5 * ((actions - mu) / stddev).pow(2) - r.log_std - 0.5 * std::log(2.0 * M_PI)).sum(-1);
+          const torch::Tensor entropy = (0.5 + 0.5 * std::log(2.0 * M_PI) + r.log_std).sum().expand({end - begin});
+          const torch::Tensor value = r.critic->forward(critic_flat.index({idx})).squeeze(-1);
+          {
+            torch::NoGradGuard guard;
+            const torch::Tensor old_mu = mu_flat.index({idx});
+            const torch::Tensor kl = (torch::log(stddev / old_std) + (old_std.pow(2) + (old_mu - mu).pow(2)) / (2.0 * stddev.pow(2)) - 0.5)
+                                         .sum(-1)
+                                         .mean();
+            shares[static_cast<size_t>(k)].kl = weight * kl.item<double>();
+          }
+          const torch::Tensor adv = adv_flat.index({idx});
+          const torch::Tensor ratio = torch::exp(logp - logp_flat.index({idx}));
+          const torch::Tensor surrogate = torch::max(-adv * ratio, -adv * torch::clamp(ratio, 1.0 - c.clip, 1.0 + c.clip)).mean();
+          const torch::Tensor target = return_flat.index({idx}), old_value = value_flat.index({idx});
+          torch::Tensor value_loss;
+          if (c.clip_value_loss) {
+            const torch::Tensor clipped = old_value + torch::clamp(value - old_value, -c.clip, c.clip);
+            value_loss = torch::max((value - target).pow(2), (clipped - target).pow(2)).mean();
+          } else {
+            value_loss = (value - target).pow(2).mean();
+          }
+          const torch::Tensor loss = weight * (surrogate + c.value_coef * value_loss - c.entropy_coef * entropy.mean());
+          for (torch::Tensor& p : r.parameters)
+            if (p.grad().defined()) p.mutable_grad().detach_().zero_();  // as Optimizer::zero_grad
+          loss.backward();
+          shares[static_cast<size_t>(k)].policy_loss = weight * surrogate.item<double>();
+          shares[static_cast<size_t>(k)].value_loss = weight * value_loss.item<double>();
+          shares[static_cast<size_t>(k)].entropy = entropy.mean().item<double>();
+        };
+        std::vector<std::exception_ptr> failures(replicas.size());
+        auto guarded_work = [&](int k) {
+          try {
+            work(k);
+          } catch (...) {
+            failures[static_cast<size_t>(k)] = std::current_exception();
+          }
+        };
+        std::vector<std::thread> helpers;
+        for (int k = 1; k < static_cast<int>(replicas.size()); ++k) helpers.emplace_back(guarded_work, k);
+        guarded_work(0);
+        for (std::thread& h : helpers) h.join();
+        for (const std::exception_ptr& f : failures)
+          if (f) std::rethrow_exception(f);
+        Share total;
+        for (const Share& sh : shares) {
+          total.policy_loss += sh.policy_loss;
+          total.value_loss += sh.value_loss;
+          total.kl += sh.kl;
+        }
+        total.entropy = shares[0].entropy;
+        // The minibatch's gradient: the workers' summed in worker order (the same threads give the same bits).
         {
           torch::NoGradGuard guard;
-          const torch::Tensor old_mu = mu_flat.index({idx});
-          const torch::Tensor kl = (torch::log(stddev / old_std) + (old_std.pow(2) + (old_mu - mu).pow(2)) / (2.0 * stddev.pow(2)) - 0.5)
-                                       .sum(-1)
-                                       .mean();
-          const double kl_value = kl.item<double>();
-          kl_sum += kl_value;
-          if (c.adaptive_learning_rate) {
-            if (kl_value > 2.0 * c.desired_kl) learning_rate = std::max(1e-5, learning_rate / 1.5);
-            else if (kl_value < c.desired_kl / 2.0 && kl_value > 0.0) learning_rate = std::min(1e-2, learning_rate * 1.5);
-            set_learning_rate(learning_rate);
-          }
+          for (size_t k = 1; k < replicas.size(); ++k)
+            for (size_t i = 0; i < parameters.size(); ++i) parameters[i].mutable_grad().add_(replicas[k].parameters[i].grad());
         }
-        const torch::Tensor adv = adv_flat.index({idx});
-        const torch::Tensor ratio = torch::exp(logp - logp_flat.index({idx}));
-        const torch::Tensor surrogate = torch::max(-adv * ratio, -adv * torch::clamp(ratio, 1.0 - c.clip, 1.0 + c.clip)).mean();
-        const torch::Tensor target = return_flat.index({idx}), old_value = value_flat.index({idx});
-        torch::Tensor value_loss;
-        if (c.clip_value_loss) {
-          const torch::Tensor clipped = old_value + torch::clamp(value - old_value, -c.clip, c.clip);
-          value_loss = torch::max((value - target).pow(2), (clipped - target).pow(2)).mean();
-        } else {
-          value_loss = (value - target).pow(2).mean();
+        kl_sum += total.kl;
+        if (c.adaptive_learning_rate) {
+          if (total.kl > 2.0 * c.desired_kl) learning_rate = std::max(1e-5, learning_rate / 1.5);
+          else if (total.kl < c.desired_kl / 2.0 && total.kl > 0.0) learning_rate = std::min(1e-2, learning_rate * 1.5);
+          set_learning_rate(learning_rate);
         }
-        const torch::Tensor loss = surrogate + c.value_coef * value_loss - c.entropy_coef * entropy.mean();
-        optimizer.zero_grad();
-        loss.backward();
         torch::nn::utils::clip_grad_norm_(parameters, c.max_grad_norm);
         optimizer.step();
-        policy_loss_sum += surrogate.item<double>();
-        value_loss_sum += value_loss.item<double>();
-        entropy_sum += entropy.mean().item<double>();
+        policy_loss_sum += total.policy_loss;
+        value_loss_sum += total.value_loss;
+        entropy_sum += total.entropy;
         ++updates;
       }
     }

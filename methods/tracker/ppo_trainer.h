@@ -33,7 +33,7 @@ namespace rfb::tracker {
 
 struct PpoConfig {
   int num_envs = 64;                   // worlds stepped together
-  int threads = 2;                     // threads stepping the worlds, and torch's threads for inference and the update
+  int threads = 2;                     // threads stepping the worlds, and the PPO update's workers (each with a copy of the networks and a share of every minibatch)
   int steps_per_env = 24;              // rollout length per iteration
   int iterations = 1000;
   int save_every = 10;                 // iterations between states

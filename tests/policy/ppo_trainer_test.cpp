@@ -108,6 +108,26 @@ TEST(PpoTrainer, AStoppedAndResumedRunEndsWithTheWeightsOfOneStraightRun) {
   EXPECT_EQ(straight.log.back().value_loss, second.log.back().value_loss);
 }
 
+TEST(PpoTrainer, TwoUpdateWorkersTakeTheStepOfOneToRounding) {
+  // threads = 2 splits every minibatch between two copies of the networks and sums their
+  // gradients; the worlds step the same on 1 or 2 threads, so the one-iteration runs differ by
+  // the order of float sums only. A missing or double-counted share would not stay this close.
+  const std::string dir = test::TempDir();
+  const std::string two = WriteConfig(dir, 1);
+  std::ifstream in(two);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.replace(text.find("threads = 2"), 11, "threads = 1");
+  const std::string one = dir + "/train_one.toml";
+  std::ofstream(one) << text;
+  const PpoSummary a = Train(one, dir + "/one", 1), b = Train(two, dir + "/two", 1);
+  EXPECT_EQ(a.log.back().mean_step_reward, b.log.back().mean_step_reward) << "the collection differs: not the update's doing";
+  EXPECT_NEAR(a.log.back().policy_loss, b.log.back().policy_loss, 1e-5 * std::abs(a.log.back().policy_loss) + 1e-8);
+  EXPECT_NEAR(a.log.back().value_loss, b.log.back().value_loss, 1e-5 * a.log.back().value_loss);
+  const sim::VecX act_one = Act(dir + "/one/policy.pt", 160), act_two = Act(dir + "/two/policy.pt", 160);
+  EXPECT_LT((act_one - act_two).norm(), 1e-4 * act_one.norm());
+  EXPECT_NE(act_one, act_two) << "the update ran on one worker";
+}
+
 TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   const std::string dir = test::TempDir();
   const std::string config = WriteConfig(dir, 6);
