@@ -13,6 +13,7 @@
 #include "methods/retarget/reference_library.h"
 #include "methods/tracker/ppo_trainer.h"
 #include "methods/tracker/torchscript_policy.h"
+#include "methods/training/torch/torch_threads.h"
 #include "sim/env/tracking_config.h"
 #include "sim/mjcf/mjcf_importer.h"
 #include "sim/util/error.h"
@@ -112,6 +113,7 @@ TEST(PpoTrainer, TwoUpdateWorkersTakeTheStepOfOneToRounding) {
   // threads = 2 splits every minibatch between two copies of the networks and sums their
   // gradients; the worlds step the same on 1 or 2 threads, so the one-iteration runs differ by
   // the order of float sums only. A missing or double-counted share would not stay this close.
+  ASSERT_TRUE(training::BlasAllowsConcurrentCalls()) << "OpenBLAS's serial build is loaded (one update worker): .ci/install-deps.sh installs libopenblas0-pthread";
   const std::string dir = test::TempDir();
   const std::string two = WriteConfig(dir, 1);
   std::ifstream in(two);
