@@ -514,9 +514,7 @@ TrainSummary Evaluator::Train(const std::vector<const motion::Dataset*>& dataset
     std::mt19937_64 order_rng(BatchSeed(options.seed, epoch, -1));
     std::iota(order.begin(), order.end(), 0);
     for (size_t i = order.size() - 1; i > 0; --i) std::swap(order[i], order[UniformBelow(order_rng, i + 1)]);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(ScheduledRate(options, epoch));
-    }
+    training::SetLearningRate(optimizer, ScheduledRate(options, epoch));
   };
   auto train_batch = [&](int epoch, int b) {
     const std::uint64_t batch_seed = BatchSeed(options.seed, epoch, b);

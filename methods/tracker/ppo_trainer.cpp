@@ -15,6 +15,7 @@
 
 #include "methods/tracker/torchscript_policy.h"
 #include "methods/training/resumable_training.h"
+#include "methods/training/torch/torch_state.h"
 #include "methods/training/torch/torch_threads.h"
 #include "methods/training/training_curves.h"
 #include "sim/env/toml_reader.h"
@@ -254,9 +255,14 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
 
   torch::nn::Sequential actor = Mlp(P, c.actor_hidden, A), critic = Mlp(C, c.critic_hidden, 1);
   torch::Tensor log_std = torch::full({A}, std::log(c.init_std), torch::kFloat32).set_requires_grad(true);
-  std::vector<torch::Tensor> parameters = actor->parameters();
-  for (const torch::Tensor& p : critic->parameters()) parameters.push_back(p);
-  parameters.push_back(log_std);
+  // What the optimizer steps, in one order: the actor's, the critic's, the log-std.
+  auto all_parameters = [](const torch::nn::Sequential& a, const torch::nn::Sequential& v, const torch::Tensor& s) {
+    std::vector<torch::Tensor> list = a->parameters();
+    for (const torch::Tensor& p : v->parameters()) list.push_back(p);
+    list.push_back(s);
+    return list;
+  };
+  std::vector<torch::Tensor> parameters = all_parameters(actor, critic, log_std);
   torch::optim::Adam optimizer(parameters, torch::optim::AdamOptions(c.learning_rate));
   // The update's copies of the networks: worker 0 trains the networks themselves, worker k > 0
   // its copy, whose weights are set to the networks' at the start of every minibatch.
@@ -270,9 +276,7 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     Replica r{torch::nn::Sequential(std::dynamic_pointer_cast<torch::nn::SequentialImpl>(actor->clone())),
               torch::nn::Sequential(std::dynamic_pointer_cast<torch::nn::SequentialImpl>(critic->clone())),
               log_std.detach().clone().set_requires_grad(true), {}};
-    r.parameters = r.actor->parameters();
-    for (const torch::Tensor& p : r.critic->parameters()) r.parameters.push_back(p);
-    r.parameters.push_back(r.log_std);
+    r.parameters = all_parameters(r.actor, r.critic, r.log_std);
     replicas.push_back(std::move(r));
   }
   Normalizer policy_norm(P), critic_norm(C);
@@ -359,10 +363,7 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
   }
   if (summary.resumed_from < 0) env.Reset(&step);
 
-  auto set_learning_rate = [&](double lr) {
-    for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-  };
-  set_learning_rate(learning_rate);
+  training::SetLearningRate(optimizer, learning_rate);
 
   // What load_networks reads: the networks and the observation statistics.
   auto write_networks = [&](torch::serialize::OutputArchive& archive) {
@@ -604,7 +605,7 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
         if (c.adaptive_learning_rate) {
           if (total.kl > 2.0 * c.desired_kl) learning_rate = std::max(1e-5, learning_rate / 1.5);
           else if (total.kl < c.desired_kl / 2.0 && total.kl > 0.0) learning_rate = std::min(1e-2, learning_rate * 1.5);
-          set_learning_rate(learning_rate);
+          training::SetLearningRate(optimizer, learning_rate);
         }
         torch::nn::utils::clip_grad_norm_(parameters, c.max_grad_norm);
         optimizer.step();
