@@ -319,6 +319,54 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     critic_norm.count = scalars[1];
     return scalars[2];  // the learning rate
   };
+  // load_networks for a source whose observation groups lack terms this run appended at their
+  // ends: the first layers' weights of the new inputs start at zero, so the policy first acts
+  // as the source's did; their normaliser entries start at mean 0, variance 1 (the source's
+  // sample count, kept for the old entries, makes them adapt slowly).
+  auto load_widened = [&](torch::serialize::InputArchive& archive, const std::string& source) {
+    const VecX source_policy_mean = ToVec(read(archive, "policy_mean")), source_critic_mean = ToVec(read(archive, "critic_mean"));
+    const int P0 = static_cast<int>(source_policy_mean.size()), C0 = static_cast<int>(source_critic_mean.size());
+    if (P0 > P || C0 > C)
+      throw InputError(source + ": its observations (policy " + std::to_string(P0) + ", critic " + std::to_string(C0) +
+                       ") are larger than this run's (" + std::to_string(P) + ", " + std::to_string(C) +
+                       "); appended observations only add inputs");
+    torch::nn::Sequential source_actor = Mlp(P0, c.actor_hidden, A), source_critic = Mlp(C0, c.critic_hidden, 1);
+    torch::serialize::InputArchive actor_archive, critic_archive;
+    archive.read("actor", actor_archive);
+    archive.read("critic", critic_archive);
+    source_actor->load(actor_archive);
+    source_critic->load(critic_archive);
+    torch::NoGradGuard no_grad;
+    auto widen = [&](const torch::nn::Sequential& from, const torch::nn::Sequential& to) {
+      const std::vector<torch::Tensor> a = from->parameters(), b = to->parameters();
+      bool same_layers = a.size() == b.size();
+      for (size_t i = 0; same_layers && i < a.size(); ++i) same_layers = i == 0 ? a[0].size(0) == b[0].size(0) : a[i].sizes() == b[i].sizes();
+      if (!same_layers) throw InputError(source + ": its networks have other sizes than this run's (config and environment)");
+      for (size_t i = 0; i < a.size(); ++i) {
+        if (i > 0) {
+          b[i].copy_(a[i]);
+          continue;
+        }
+        b[0].zero_();  // the first layer's weight, [hidden, inputs]
+        b[0].narrow(1, 0, a[0].size(1)).copy_(a[0]);
+      }
+    };
+    widen(source_actor, actor);
+    widen(source_critic, critic);
+    log_std.data().copy_(read(archive, "log_std"));
+    auto widen_statistics = [](const VecX& mean, const VecX& var, Normalizer* n) {
+      n->mean.setZero();
+      n->var.setOnes();
+      n->mean.head(mean.size()) = mean;
+      n->var.head(var.size()) = var;
+    };
+    widen_statistics(source_policy_mean, ToVec(read(archive, "policy_var")), &policy_norm);
+    widen_statistics(source_critic_mean, ToVec(read(archive, "critic_var")), &critic_norm);
+    const VecX scalars = ToVec(read(archive, "scalars"));
+    policy_norm.count = scalars[0];
+    critic_norm.count = scalars[1];
+    return scalars[2];
+  };
   if (options.resume)
     if (std::optional<training::SavedState> saved = training::LoadState(state_path, key)) {
       std::istringstream in(saved->payload);
@@ -352,7 +400,7 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     const auto expected = shapes();
     try {
       archive.load_from(in);
-      const double adapted_rate = load_networks(archive);
+      const double adapted_rate = options.init_appended_observations ? load_widened(archive, options.init_from) : load_networks(archive);
       if (c.adaptive_learning_rate) learning_rate = adapted_rate;
     } catch (const c10::Error& e) {
       throw InputError(options.init_from + ": not a tracker state (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");

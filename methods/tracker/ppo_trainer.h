@@ -83,6 +83,7 @@ struct PpoRunOptions {
   std::uint64_t seed = 0;
   bool resume = true;                  // continue from run_dir/state.bin when present
   std::string init_from;               // a fresh run starts from this other run's state.bin or networks.bin (weights, observation statistics)
+  bool init_appended_observations = false;  // init_from's observation groups are this run's less terms appended at their ends
   std::atomic<bool>* stop = nullptr;   // checked before every iteration
   std::function<void(const PpoIteration&, int iterations, double eta_seconds)> progress;
 };

@@ -273,6 +273,24 @@ void AppendTrackingObservationTerms(std::vector<ObservationTermDefinition>* term
         const TrackingFrame& f = *c.tracking;
         WriteTwoColumns((f.robot_quat[f.anchor].conjugate() * f.ref_quat[f.anchor]).toRotationMatrix(), out);
       });
+  // The reference's own motion, which the anchor offset alone shows only as drift: where and how
+  // fast the reference is heading (many clips of one kind differ in speed and direction).
+  add("reference_anchor_lin_vel_b", "reference anchor linear velocity in the robot anchor frame (m/s)", [](int, int) { return 3; },
+      [](const ObservationContext& c, const TermParameters&, double* out) {
+        const TrackingFrame& f = *c.tracking;
+        const Vec3 v = f.robot_quat[f.anchor].conjugate() * f.ref_lin_vel[f.anchor];
+        out[0] = v.x();
+        out[1] = v.y();
+        out[2] = v.z();
+      });
+  add("reference_anchor_ang_vel_b", "reference anchor angular velocity in the robot anchor frame (rad/s)", [](int, int) { return 3; },
+      [](const ObservationContext& c, const TermParameters&, double* out) {
+        const TrackingFrame& f = *c.tracking;
+        const Vec3 w = f.robot_quat[f.anchor].conjugate() * f.ref_ang_vel[f.anchor];
+        out[0] = w.x();
+        out[1] = w.y();
+        out[2] = w.z();
+      });
   add("body_pos_b", "tracked body positions in the robot anchor frame (m)", [](int, int bodies) { return 3 * bodies; },
       [](const ObservationContext& c, const TermParameters&, double* out) {
         const TrackingFrame& f = *c.tracking;

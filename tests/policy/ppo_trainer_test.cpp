@@ -60,7 +60,8 @@ std::string WriteConfig(const std::string& dir, int iterations) {
 }
 
 PpoSummary Train(const std::string& config, const std::string& run, int iterations, std::atomic<bool>* stop = nullptr,
-                 std::function<void(const PpoIteration&, int, double)> progress = nullptr, const std::string& init_from = "") {
+                 std::function<void(const PpoIteration&, int, double)> progress = nullptr, const std::string& init_from = "",
+                 bool init_appended_observations = false) {
   const sim::TrackingEnvConfig env = sim::LoadTrackingEnvConfig(config, {"ppo", "references"});
   PpoConfig ppo = LoadPpoConfig(config);
   ppo.iterations = iterations;
@@ -70,6 +71,7 @@ PpoSummary Train(const std::string& config, const std::string& run, int iteratio
   options.stop = stop;
   options.progress = std::move(progress);
   options.init_from = init_from;
+  options.init_appended_observations = init_appended_observations;
   return TrainTracker(env, G1(), retarget::LoadReferencesFromConfig(config, G1()), ppo, options);
 }
 
@@ -175,6 +177,38 @@ TEST(PpoTrainer, AWarmStartBeginsFromTheOtherRunsNetworks) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("other sizes"), std::string::npos) << e.what();
   }
+}
+
+TEST(PpoTrainer, AWarmStartWithAppendedObservationsFirstActsAsItsSource) {
+  const std::string dir = test::TempDir();
+  const std::string config = WriteConfig(dir, 2);
+  Train(config, dir + "/source", 2);
+  // The same run with terms appended to both observation groups (ones that are not zero on
+  // these standing clips, whose reference anchor hardly moves, so that weights on them would act).
+  std::ifstream in(config);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text += "\n[[observation.policy]]\nterm = \"projected_gravity\"\n"
+          "[[observation.critic]]\nterm = \"projected_gravity\"\n[[observation.critic]]\nterm = \"reference_anchor_lin_vel_b\"\n";
+  const std::string appended = dir + "/appended.toml";
+  std::ofstream(appended) << text;
+  const std::string source = dir + "/source/state.bin";
+  // The new inputs start at zero weight: the first iteration's rollout is the plain warm start's.
+  const PpoSummary plain = Train(config, dir + "/plain", 1, nullptr, nullptr, source);
+  const PpoSummary widened = Train(appended, dir + "/widened", 1, nullptr, nullptr, source, true);
+  const PpoSummary fresh = Train(appended, dir + "/fresh", 1);
+  const double r = plain.log.front().mean_step_reward;
+  EXPECT_NEAR(widened.log.front().mean_step_reward, r, 1e-6 * std::abs(r));
+  EXPECT_GT(std::abs(fresh.log.front().mean_step_reward - r), 1e-4 * std::abs(r)) << "a fresh run collects the same: the check is blind";
+  EXPECT_EQ(Act(dir + "/widened/policy.pt", 163).size(), 29);  // 160 + 3 policy inputs
+  // Without the flag the sizes are refused; a source with more inputs than the run is refused.
+  for (const auto& [run_config, from] : {std::pair{appended, source}, std::pair{config, dir + "/widened/state.bin"}})
+    try {
+      Train(run_config, dir + "/refused", 1, nullptr, nullptr, from, from != source);
+      ADD_FAILURE() << "accepted " << from << " for " << run_config;
+    } catch (const InputError& e) {
+      EXPECT_TRUE(std::string(e.what()).find("other sizes") != std::string::npos || std::string(e.what()).find("larger") != std::string::npos)
+          << e.what();
+    }
 }
 
 TEST(PpoTrainer, BadPpoEntriesNameTheLine) {

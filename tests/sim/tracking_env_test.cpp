@@ -254,6 +254,34 @@ TEST(TrackingEnv, StartsOnTheReferenceAndScoresFullRewardThere) {
   EXPECT_FALSE(step.terminated[0]);
 }
 
+TEST(TrackingEnv, TheReferenceAnchorVelocityIsSeenInTheRobotAnchorFrame) {
+  TrackingEnvOptions o;
+  o.num_envs = 1;
+  o.randomize = false;
+  TrackingEnvConfig c = QuietConfig();
+  c.events.clear();
+  ObservationTermConfig lin, ang;
+  lin.term = "reference_anchor_lin_vel_b";
+  ang.term = "reference_anchor_ang_vel_b";
+  c.policy_observation.terms = {lin, ang};
+  c.policy_observation.noise = {0.0, 0.0};
+  // The reference walks along world +x at 0.4 m/s; the robot starts on it, so it sees about
+  // (0.4, 0, 0) in its torso frame (the standing torso is nearly level) and no turning.
+  TrackingEnv env(c, ProjectG1(), {StandingClip(3.0, 0.4)}, o);
+  ASSERT_EQ(env.policy_observation_size(), 6);
+  TrackingStep step;
+  env.Reset(&step);
+  const auto v = step.policy_observation.row(0);
+  EXPECT_NEAR(std::hypot(v[0], v[2]), 0.4, 1e-6);  // a level-ish torso: speed in its x-z plane
+  EXPECT_GT(v[0], 0.39);
+  EXPECT_NEAR(v[1], 0.0, 1e-6);
+  EXPECT_NEAR(Eigen::Vector3d(v[3], v[4], v[5]).norm(), 0.0, 1e-6);
+  // A standing reference: no velocity at all.
+  TrackingEnv still(c, ProjectG1(), {StandingClip(3.0)}, o);
+  still.Reset(&step);
+  EXPECT_NEAR(step.policy_observation.row(0).norm(), 0.0, 1e-6);
+}
+
 TEST(TrackingEnv, ZeroActionsOnTheTrackingGainsFallAndTheFailureIsSampledMore) {
   TrackingEnvOptions o;
   o.num_envs = 4;

@@ -42,6 +42,7 @@ struct TrainArgs {
   std::uint64_t seed = 0;
   int iterations = 0;
   bool no_resume = false;
+  bool init_appended_observations = false;
 };
 
 void RunTrain(const TrainArgs& args) {
@@ -72,6 +73,9 @@ void RunTrain(const TrainArgs& args) {
       options.init_from = (fs::exists(state) ? state : fs::path(args.init_from) / "networks.bin").string();
     }
     if (!fs::is_regular_file(options.init_from)) throw InputError("--init-from: no training state '" + options.init_from + "'");
+    options.init_appended_observations = args.init_appended_observations;
+  } else if (args.init_appended_observations) {
+    throw InputError("--init-appended-observations: needs --init-from");
   }
   options.stop = signals.stop();
   options.progress = [](const tracker::PpoIteration& it, int iterations, double eta) {
@@ -187,6 +191,9 @@ void AddTrackCommands(CLI::App& app) {
   t->add_flag("--no-resume", train.no_resume, "ignore an existing state in the run folder");
   t->add_option("--init-from", train.init_from,
                 "a fresh run starts from another run's networks and observation statistics (its folder, state.bin or networks.bin)");
+  t->add_flag("--init-appended-observations", train.init_appended_observations,
+              "with --init-from: this run's observation groups are the source's with terms appended at their ends; "
+              "the new inputs start at zero weight");
   t->callback([] { RunTrain(train); });
 
   static EvalArgs eval;
