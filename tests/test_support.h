@@ -30,6 +30,11 @@ struct CliResult {
 std::string CliPath();
 // Runs `rfb <args>` (CliPath()) through the shell.
 CliResult RunCli(const std::string& args);
+// Starts `rfb <args>` (output to `log`), waits until `file` exists, then kills it with SIGKILL
+// (no handler runs: what is on disk is what its last save left). Returns "killed", or what
+// happened instead ("exited N" when it ended first, "timed out" after `timeout_s` without `file`).
+std::string RunCliAndKillWhenFileAppears(const std::string& args, const std::string& log, const std::string& file,
+                                         double timeout_s = 300.0);
 
 }  // namespace rfb::test
 

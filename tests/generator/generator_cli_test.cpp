@@ -179,6 +179,25 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
 
 // MLD's global latent end to end: train-mg on a global-token VAE, then `generate` (a text and
 // --dataset) writes motions of the requested length whose latents .npy are the clip's 1 x D token.
+TEST(GeneratorCli, ATrainingKilledWithSigkillResumesToTheFileOfAStraightRun) {
+  // `rfb generator train-mg` killed with SIGKILL at its first saved state (an epoch end), then
+  // the same command: it resumes there and writes the checkpoint a run never stopped writes.
+  const std::string dir = test::TempDir();
+  WriteSmallCorpus(dir, 60, 13);
+  test::CliResult result = test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
+                                        "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 8");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::string train = "generator train-mg --vae " + dir + "/vae.ckpt --dataset " + dir + "/corpus --epochs 4 --seed 1 --batch 8 " +
+                            "--lr 1e-3 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64 --out ";
+  ASSERT_EQ(test::RunCliAndKillWhenFileAppears(train + dir + "/killed.ckpt", dir + "/killed.log", dir + "/killed.ckpt.state"), "killed");
+  result = test::RunCli(train + dir + "/killed.ckpt");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("resumed at epoch "), std::string::npos) << result.output;
+  result = test::RunCli(train + dir + "/straight.ckpt");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_EQ(ReadText(dir + "/killed.ckpt"), ReadText(dir + "/straight.ckpt"));
+}
+
 TEST(GeneratorCli, AGlobalLatentGeneratorTrainsAndGeneratesWithItsOneTokenPerMotion) {
   const std::string dir = test::TempDir();
   WriteSmallCorpus(dir, 60, 13);

@@ -211,6 +211,21 @@ TEST(PpoTrainer, AWarmStartWithAppendedObservationsFirstActsAsItsSource) {
     }
 }
 
+TEST(PpoTrainer, ATrainingKilledWithSigkillResumesFromItsLastSave) {
+  // `rfb track train` killed with SIGKILL just after its first save (iteration 2 of 12), then the
+  // same command: it resumes from that save and ends with the weights of a run never stopped.
+  const std::string dir = test::TempDir();
+  const std::string config = WriteConfig(dir, 12);
+  const std::string train = "track train " + config + " --seed 3 --out ";
+  ASSERT_EQ(test::RunCliAndKillWhenFileAppears(train + dir + "/killed", dir + "/killed.log", dir + "/killed/state.bin"), "killed");
+  const test::CliResult resumed = test::RunCli(train + dir + "/killed");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("resumed after iteration "), std::string::npos) << resumed.output;
+  const test::CliResult straight = test::RunCli(train + dir + "/straight");
+  ASSERT_EQ(straight.exit_code, 0) << straight.output;
+  EXPECT_EQ(Act(dir + "/killed/policy.pt", 160), Act(dir + "/straight/policy.pt", 160));
+}
+
 TEST(PpoTrainer, BadPpoEntriesNameTheLine) {
   const std::string dir = test::TempDir();
   const std::string path = dir + "/bad.toml";
