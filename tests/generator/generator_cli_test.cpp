@@ -179,6 +179,17 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
 
 // MLD's global latent end to end: train-mg on a global-token VAE, then `generate` (a text and
 // --dataset) writes motions of the requested length whose latents .npy are the clip's 1 x D token.
+TEST(GeneratorCli, TheReadmesExampleRunsOnTheCommittedGenerator) {
+  // README: rfb generate "a person walks forward" --n 4 --seed 0 --out gen (here 1 sample of 2 s).
+  const std::string dir = test::TempDir();
+  const test::CliResult result = test::RunCli("generate \"a person walks forward\" --mg " + test::SourcePath("data/generator/mg_quick.ckpt") +
+                                              " --n 1 --seconds 2 --seed 0 --out " + dir + "/gen");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const motion::NpyArray joints = motion::ReadNpy(dir + "/gen/new_joints/000.npy");
+  EXPECT_EQ(joints.shape, (std::vector<std::int64_t>{40, 22, 3})) << "2 s at 20 fps";
+  EXPECT_TRUE(motion::MatrixFromNpy(joints).allFinite());
+}
+
 TEST(GeneratorCli, ATrainingKilledWithSigkillResumesToTheFileOfAStraightRun) {
   // `rfb generator train-mg` killed with SIGKILL at its first saved state (an epoch end), then
   // the same command: it resumes there and writes the checkpoint a run never stopped writes.
