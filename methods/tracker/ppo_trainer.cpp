@@ -342,14 +342,9 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
       bool same_layers = a.size() == b.size();
       for (size_t i = 0; same_layers && i < a.size(); ++i) same_layers = i == 0 ? a[0].size(0) == b[0].size(0) : a[i].sizes() == b[i].sizes();
       if (!same_layers) throw InputError(source + ": its networks have other sizes than this run's (config and environment)");
-      for (size_t i = 0; i < a.size(); ++i) {
-        if (i > 0) {
-          b[i].copy_(a[i]);
-          continue;
-        }
-        b[0].zero_();  // the first layer's weight, [hidden, inputs]
-        b[0].narrow(1, 0, a[0].size(1)).copy_(a[0]);
-      }
+      for (size_t i = 1; i < a.size(); ++i) b[i].copy_(a[i]);
+      b[0].zero_();  // the first layer's weight, [hidden, inputs]: the new inputs' columns stay zero
+      b[0].narrow(1, 0, a[0].size(1)).copy_(a[0]);
     };
     widen(source_actor, actor);
     widen(source_critic, critic);
