@@ -260,13 +260,17 @@ void AppendTrackingObservationTerms(std::vector<ObservationTermDefinition>* term
     d.needs_tracking = true;
     terms->push_back(std::move(d));
   };
+  // A world vector seen in the robot anchor's frame, as 3 values.
+  auto write_in_anchor_frame = [](const TrackingFrame& f, const Vec3& world, double* out) {
+    const Vec3 v = f.robot_quat[f.anchor].conjugate() * world;
+    out[0] = v.x();
+    out[1] = v.y();
+    out[2] = v.z();
+  };
   add("reference_anchor_pos_b", "reference anchor position in the robot anchor frame (m)", [](int, int) { return 3; },
-      [](const ObservationContext& c, const TermParameters&, double* out) {
+      [=](const ObservationContext& c, const TermParameters&, double* out) {
         const TrackingFrame& f = *c.tracking;
-        const Vec3 p = f.robot_quat[f.anchor].conjugate() * (f.ref_pos[f.anchor] - f.robot_pos[f.anchor]);
-        out[0] = p.x();
-        out[1] = p.y();
-        out[2] = p.z();
+        write_in_anchor_frame(f, f.ref_pos[f.anchor] - f.robot_pos[f.anchor], out);
       });
   add("reference_anchor_ori_b", "reference anchor orientation relative to the robot anchor, two columns", [](int, int) { return 6; },
       [](const ObservationContext& c, const TermParameters&, double* out) {
@@ -276,20 +280,12 @@ void AppendTrackingObservationTerms(std::vector<ObservationTermDefinition>* term
   // The reference's own motion, which the anchor offset alone shows only as drift: where and how
   // fast the reference is heading (many clips of one kind differ in speed and direction).
   add("reference_anchor_lin_vel_b", "reference anchor linear velocity in the robot anchor frame (m/s)", [](int, int) { return 3; },
-      [](const ObservationContext& c, const TermParameters&, double* out) {
-        const TrackingFrame& f = *c.tracking;
-        const Vec3 v = f.robot_quat[f.anchor].conjugate() * f.ref_lin_vel[f.anchor];
-        out[0] = v.x();
-        out[1] = v.y();
-        out[2] = v.z();
+      [=](const ObservationContext& c, const TermParameters&, double* out) {
+        write_in_anchor_frame(*c.tracking, c.tracking->ref_lin_vel[c.tracking->anchor], out);
       });
   add("reference_anchor_ang_vel_b", "reference anchor angular velocity in the robot anchor frame (rad/s)", [](int, int) { return 3; },
-      [](const ObservationContext& c, const TermParameters&, double* out) {
-        const TrackingFrame& f = *c.tracking;
-        const Vec3 w = f.robot_quat[f.anchor].conjugate() * f.ref_ang_vel[f.anchor];
-        out[0] = w.x();
-        out[1] = w.y();
-        out[2] = w.z();
+      [=](const ObservationContext& c, const TermParameters&, double* out) {
+        write_in_anchor_frame(*c.tracking, c.tracking->ref_ang_vel[c.tracking->anchor], out);
       });
   add("body_pos_b", "tracked body positions in the robot anchor frame (m)", [](int, int bodies) { return 3 * bodies; },
       [](const ObservationContext& c, const TermParameters&, double* out) {

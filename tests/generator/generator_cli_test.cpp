@@ -99,11 +99,16 @@ std::map<std::string, std::string> Tree(const std::string& dir) {
   return files;
 }
 
+// A tiny temporal VAE trained one epoch on DIR/corpus, written to DIR/vae.ckpt.
+test::CliResult TrainTinyVae(const std::string& dir) {
+  return test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
+                      "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 8");
+}
+
 TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   const std::string dir = test::TempDir();
   WriteSmallCorpus(dir, 60, 13);
-  test::CliResult result = test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
-                                        "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 8");
+  test::CliResult result = TrainTinyVae(dir);
   ASSERT_EQ(result.exit_code, 0) << result.output;
   result = test::RunCli("generator train-mg --vae " + dir + "/vae.ckpt --dataset " + dir + "/corpus --out " + dir +
                         "/mg.ckpt --epochs 1 --seed 1 --batch 8 --lr 1e-3 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64");
@@ -195,8 +200,7 @@ TEST(GeneratorCli, ATrainingKilledWithSigkillResumesToTheFileOfAStraightRun) {
   // the same command: it resumes there and writes the checkpoint a run never stopped writes.
   const std::string dir = test::TempDir();
   WriteSmallCorpus(dir, 60, 13);
-  test::CliResult result = test::RunCli("generator train-vae --dataset " + dir + "/corpus --out " + dir +
-                                        "/vae.ckpt --epochs 1 --model-dim 32 --layers 1 --heads 2 --ff-dim 64 --latent-dim 8 --window 32 --batch 8");
+  test::CliResult result = TrainTinyVae(dir);
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::string train = "generator train-mg --vae " + dir + "/vae.ckpt --dataset " + dir + "/corpus --epochs 4 --seed 1 --batch 8 " +
                             "--lr 1e-3 --model-dim 32 --layers 1 --text-layers 1 --heads 2 --ff-dim 64 --out ";
