@@ -302,13 +302,15 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     archive.read(name, v);
     return v;
   };
-  // The networks and observation statistics of a state (this run's, or another's for a warm start).
-  auto load_networks = [&](torch::serialize::InputArchive& archive) {
+  // The networks (into these, of the state's sizes) and observation statistics of a state (this
+  // run's, or another's for a warm start); returns its learning rate.
+  auto load_networks_into = [&](torch::serialize::InputArchive& archive, torch::nn::Sequential into_actor,
+                                torch::nn::Sequential into_critic) {
     torch::serialize::InputArchive actor_archive, critic_archive;
     archive.read("actor", actor_archive);
     archive.read("critic", critic_archive);
-    actor->load(actor_archive);
-    critic->load(critic_archive);
+    into_actor->load(actor_archive);
+    into_critic->load(critic_archive);
     log_std.data().copy_(read(archive, "log_std"));
     policy_norm.mean = ToVec(read(archive, "policy_mean"));
     policy_norm.var = ToVec(read(archive, "policy_var"));
@@ -317,25 +319,21 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     const VecX scalars = ToVec(read(archive, "scalars"));
     policy_norm.count = scalars[0];
     critic_norm.count = scalars[1];
-    return scalars[2];  // the learning rate
+    return scalars[2];
   };
+  auto load_networks = [&](torch::serialize::InputArchive& archive) { return load_networks_into(archive, actor, critic); };
   // load_networks for a source whose observation groups lack terms this run appended at their
   // ends: the first layers' weights of the new inputs start at zero, so the policy first acts
   // as the source's did; their normaliser entries start at mean 0, variance 1 (the source's
   // sample count, kept for the old entries, makes them adapt slowly).
   auto load_widened = [&](torch::serialize::InputArchive& archive, const std::string& source) {
-    const VecX source_policy_mean = ToVec(read(archive, "policy_mean")), source_critic_mean = ToVec(read(archive, "critic_mean"));
-    const int P0 = static_cast<int>(source_policy_mean.size()), C0 = static_cast<int>(source_critic_mean.size());
+    const int P0 = static_cast<int>(read(archive, "policy_mean").size(0)), C0 = static_cast<int>(read(archive, "critic_mean").size(0));
     if (P0 > P || C0 > C)
       throw InputError(source + ": its observations (policy " + std::to_string(P0) + ", critic " + std::to_string(C0) +
                        ") are larger than this run's (" + std::to_string(P) + ", " + std::to_string(C) +
                        "); appended observations only add inputs");
     torch::nn::Sequential source_actor = Mlp(P0, c.actor_hidden, A), source_critic = Mlp(C0, c.critic_hidden, 1);
-    torch::serialize::InputArchive actor_archive, critic_archive;
-    archive.read("actor", actor_archive);
-    archive.read("critic", critic_archive);
-    source_actor->load(actor_archive);
-    source_critic->load(critic_archive);
+    const double rate = load_networks_into(archive, source_actor, source_critic);
     torch::NoGradGuard no_grad;
     auto widen = [&](const torch::nn::Sequential& from, const torch::nn::Sequential& to) {
       const std::vector<torch::Tensor> a = from->parameters(), b = to->parameters();
@@ -348,19 +346,16 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     };
     widen(source_actor, actor);
     widen(source_critic, critic);
-    log_std.data().copy_(read(archive, "log_std"));
-    auto widen_statistics = [](const VecX& mean, const VecX& var, Normalizer* n) {
-      n->mean.setZero();
-      n->var.setOnes();
-      n->mean.head(mean.size()) = mean;
-      n->var.head(var.size()) = var;
+    auto pad_statistics = [](Normalizer* n, int size) {
+      VecX mean = VecX::Zero(size), var = VecX::Ones(size);
+      mean.head(n->mean.size()) = n->mean;
+      var.head(n->var.size()) = n->var;
+      n->mean = mean;
+      n->var = var;
     };
-    widen_statistics(source_policy_mean, ToVec(read(archive, "policy_var")), &policy_norm);
-    widen_statistics(source_critic_mean, ToVec(read(archive, "critic_var")), &critic_norm);
-    const VecX scalars = ToVec(read(archive, "scalars"));
-    policy_norm.count = scalars[0];
-    critic_norm.count = scalars[1];
-    return scalars[2];
+    pad_statistics(&policy_norm, P);
+    pad_statistics(&critic_norm, C);
+    return rate;
   };
   if (options.resume)
     if (std::optional<training::SavedState> saved = training::LoadState(state_path, key)) {
