@@ -6,7 +6,8 @@
 
 namespace rfb::sim {
 
-StartSampler::StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio)
+StartSampler::StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio,
+                           const std::vector<std::string>& clip_categories, const std::map<std::string, double>& category_share)
     : durations_(durations), bin_seconds_(bin_seconds), alpha_(alpha), uniform_ratio_(uniform_ratio) {
   if (durations.empty()) throw std::invalid_argument("StartSampler: no clips");
   if (!(bin_seconds > 0.0) || !(alpha > 0.0 && alpha <= 1.0) || !(uniform_ratio >= 0.0))
@@ -20,6 +21,25 @@ StartSampler::StartSampler(const std::vector<double>& durations, double bin_seco
   first_bin_.push_back(bins);
   level_.assign(bins, 0.0);
   pending_.assign(bins, 0.0);
+  bin_group_.assign(bins, -1);
+  if (category_share.empty()) return;
+  if (clip_categories.size() != durations.size())
+    throw std::invalid_argument("StartSampler: category shares need a category for every clip");
+  double total = 0.0;
+  for (const auto& [category, share] : category_share) {
+    if (!(share > 0.0)) throw std::invalid_argument("StartSampler: the share of '" + category + "' is not > 0");
+    total += share;
+    const int group = static_cast<int>(group_share_.size());
+    group_share_.push_back(share);
+    bool found = false;
+    for (size_t c = 0; c < durations.size(); ++c) {
+      if (clip_categories[c] != category) continue;
+      found = true;
+      for (int b = first_bin_[c]; b < first_bin_[c + 1]; ++b) bin_group_[b] = group;
+    }
+    if (!found) throw std::invalid_argument("StartSampler: no clip of category '" + category + "' for its share");
+  }
+  if (total > 1.0 + 1e-12) throw std::invalid_argument("StartSampler: the category shares sum to more than 1");
 }
 
 int StartSampler::BinOf(int clip, double time) const {
@@ -47,6 +67,22 @@ std::vector<double> StartSampler::Probabilities() const {
     return p;
   }
   for (double& x : p) x /= sum;
+  if (group_share_.empty()) return p;
+  std::vector<double> group_mass(group_share_.size(), 0.0), group_bins(group_share_.size(), 0.0);
+  for (size_t b = 0; b < p.size(); ++b) {
+    if (bin_group_[b] < 0) continue;
+    group_mass[bin_group_[b]] += p[b];
+    group_bins[bin_group_[b]] += 1.0;
+  }
+  double rest = 1.0;
+  for (double share : group_share_) rest -= share;
+  rest = std::max(0.0, rest);
+  for (size_t b = 0; b < p.size(); ++b) {
+    const int g = bin_group_[b];
+    // A group's mass is 0 only with uniform_ratio 0 and no failure in it yet: then uniform within it.
+    const double within = g < 0 ? 0.0 : group_mass[g] > 0.0 ? p[b] / group_mass[g] : 1.0 / group_bins[g];
+    p[b] = rest * p[b] + (g < 0 ? 0.0 : group_share_[g] * within);
+  }
   return p;
 }
 

@@ -5,8 +5,15 @@
 // + (1 - alpha) f; a start is drawn with p(bin) proportional to f + uniform_ratio / n_bins, its
 // time uniform inside the bin. Clips with more failures are therefore drawn more often, and no
 // bin is ever starved. Deterministic: the caller passes the random stream.
+//
+// A category share s_c keeps a category in training while the failures move elsewhere (a
+// curriculum that must not forget what it learned first): that share of the starts comes from
+// the category's own bins, by the same rule restricted to them, so p = (1 - sum s) p_rule +
+// sum_c s_c p_rule(. | c).
 #pragma once
 
+#include <map>
+#include <string>
 #include <vector>
 
 #include "sim/util/random.h"
@@ -15,8 +22,11 @@ namespace rfb::sim {
 
 class StartSampler {
  public:
-  // durations: each clip's length (s, >= 0). Throws std::invalid_argument for bad settings.
-  StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio);
+  // durations: each clip's length (s, >= 0); clip_categories: each clip's category (or empty
+  // when category_share is). Throws std::invalid_argument for bad settings, for shares summing
+  // over 1 and for a shared category no clip has.
+  StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio,
+               const std::vector<std::string>& clip_categories = {}, const std::map<std::string, double>& category_share = {});
 
   int bins() const { return static_cast<int>(level_.size()); }
   // Counts a failure of clip `clip` at time t (s into the clip) for the current step.
@@ -48,6 +58,8 @@ class StartSampler {
   std::vector<int> first_bin_;  // per clip, plus one past the end
   double bin_seconds_, alpha_, uniform_ratio_;
   std::vector<double> level_, pending_;
+  std::vector<int> bin_group_;       // per bin: index into group_share_, or -1
+  std::vector<double> group_share_;  // per shared category
 };
 
 }  // namespace rfb::sim

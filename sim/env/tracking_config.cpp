@@ -113,6 +113,31 @@ std::vector<TerminationTermConfig> ReadTerminationTerms(TomlTableReader& top, co
   return terms;
 }
 
+// [sampling]; in a training config its keys replace the environment's.
+void ReadSampling(TomlTableReader& top, const std::string& path, TrackingEnvConfig* c) {
+  const toml::table* sampling = top.Table("sampling");
+  if (!sampling) return;
+  TomlTableReader r(*sampling, path, "sampling", &c->where);
+  r.Positive("bin_seconds", &c->bin_seconds);
+  if (r.Positive("alpha", &c->sampling_alpha) && c->sampling_alpha > 1.0)
+    r.Fail(*sampling->get("alpha"), "alpha", "expected a number in (0, 1]");
+  r.Positive("uniform_ratio", &c->sampling_uniform_ratio, true);
+  if (const toml::table* shares = r.Table("category_share")) {
+    c->sampling_category_share.clear();
+    double total = 0.0;
+    for (const auto& [k, v] : *shares) {
+      const std::string key = "category_share." + std::string(k.str());
+      const double share = r.NumberOf(v, key);
+      if (!(share > 0.0 && share <= 1.0)) r.Fail(v, key, "expected a share in (0, 1]");
+      c->sampling_category_share[std::string(k.str())] = share;
+      total += share;
+    }
+    if (c->sampling_category_share.empty()) r.Fail(*shares, "category_share", "expected category = share entries, e.g. { walk = 0.2 }");
+    if (total > 1.0 + 1e-12) r.Fail(*shares, "category_share", "the shares sum to " + std::to_string(total) + ", expected at most 1");
+  }
+  r.RejectUnknown({"bin_seconds", "alpha", "uniform_ratio", "category_share"});
+}
+
 }  // namespace
 
 TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::string& path, const std::vector<std::string>& other_tables) {
@@ -162,14 +187,7 @@ TrackingEnvConfig ParseTrackingEnvConfig(const std::string& text, const std::str
     r.Positive("damping_ratio", &c.damping_ratio, true);
     r.RejectUnknown({"natural_frequency_hz", "damping_ratio"});
   }
-  if (const toml::table* sampling = top.Table("sampling")) {
-    TomlTableReader r(*sampling, path, "sampling", &c.where);
-    r.Positive("bin_seconds", &c.bin_seconds);
-    if (r.Positive("alpha", &c.sampling_alpha) && c.sampling_alpha > 1.0)
-      r.Fail(*sampling->get("alpha"), "alpha", "expected a number in (0, 1]");
-    r.Positive("uniform_ratio", &c.sampling_uniform_ratio, true);
-    r.RejectUnknown({"bin_seconds", "alpha", "uniform_ratio"});
-  }
+  ReadSampling(top, path, &c);
 
   const toml::table* observation = top.Table("observation");
   if (!observation) throw InputError(path + ": key 'observation': expected [[observation.policy]] and [[observation.critic]] terms");
@@ -248,15 +266,14 @@ TrackingEnvConfig LoadTrackingEnvConfig(const std::string& path, const std::vect
     for (const std::string& other : other_tables) top.Get(other);
     std::vector<RewardTermConfig> added = ReadRewardTerms(top, path, nullptr);  // each term keeps its own file:line
     std::vector<TerminationTermConfig> added_terminations = ReadTerminationTerms(top, path, nullptr);
-    std::vector<std::string> known = other_tables;
-    known.push_back("environment");
-    known.push_back("reward");
-    known.push_back("termination");
-    top.RejectUnknown(known);
     const fs::path file = !environment_file.empty()           ? fs::path(environment_file)
                           : fs::path(environment).is_absolute() ? fs::path(environment)
                                                                 : fs::path(path).parent_path() / environment;
     TrackingEnvConfig c = LoadTrackingEnvConfig(file.lexically_normal().string());
+    ReadSampling(top, path, &c);  // e.g. a per-category share of the starts for this training's clips
+    std::vector<std::string> known = other_tables;
+    for (const char* own : {"environment", "reward", "termination", "sampling"}) known.push_back(own);
+    top.RejectUnknown(known);
     // Reward terms the training config adds to its environment's (e.g. PP-Opt's plausibility terms).
     for (RewardTermConfig& term : added) {
       for (const RewardTermConfig& existing : c.rewards)

@@ -12,7 +12,9 @@
 //   [action]   offset = "reference" (target = reference + scale a) | "default" (default pose +
 //              scale a); scale_factor 0.25 (scale = factor * effort limit / kp); clip (none)
 //   [pd]       natural_frequency_hz 10, damping_ratio 2 (the armature recipe, REFERENCES.md §4)
-//   [sampling] bin_seconds 1, alpha 0.001, uniform_ratio 0.1 (adaptive start sampling)
+//   [sampling] bin_seconds 1, alpha 0.001, uniform_ratio 0.1 (adaptive start sampling),
+//              category_share = { walk = 0.2, ... } (optional: that share of the starts is drawn
+//              from the category's own clips, failure-weighted among them; shares sum to <= 1)
 //   [[observation.policy]] / [[observation.critic]]  term, scale, noise (uniform +-, policy
 //              only), and the term's parameters
 //   [observation_options] clip
@@ -23,7 +25,7 @@
 // A training config may instead name the environment file: environment = "g1_tracking.toml"
 // (relative to it), beside its own tables, and add [[reward]] and [[termination]] terms to the
 // environment's (e.g. PP-Opt's plausibility terms, PHC's body_position_error; a term the
-// environment already has is an error). Every error is an InputError "file:LINE: key '...':
+// environment already has is an error); the keys of its [sampling] replace the environment's. Every error is an InputError "file:LINE: key '...':
 // expected ...".
 #pragma once
 
@@ -78,6 +80,7 @@ struct TrackingEnvConfig {
   double action_clip = std::numeric_limits<double>::infinity();
   double natural_frequency_hz = 10.0, damping_ratio = 2.0;
   double bin_seconds = 1.0, sampling_alpha = 0.001, sampling_uniform_ratio = 0.1;
+  std::map<std::string, double> sampling_category_share;  // category -> share of the starts
   ObservationGroupConfig policy_observation, critic_observation;
   double observation_clip = std::numeric_limits<double>::infinity();
   std::vector<RewardTermConfig> rewards;

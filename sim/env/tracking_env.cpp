@@ -5,6 +5,7 @@
 #include <cstring>
 #include <deque>
 #include <limits>
+#include <set>
 
 #include "sim/control/pd_control.h"
 #include "sim/util/error.h"
@@ -291,8 +292,22 @@ void TrackingEnv::Impl::Build() {
 
   control_dt = config.sim_dt * config.decimation;
   std::vector<double> durations;
-  for (const ReferenceClip& c : clips) durations.push_back(c.duration());
-  sampler = std::make_unique<StartSampler>(durations, config.bin_seconds, config.sampling_alpha, config.sampling_uniform_ratio);
+  std::vector<std::string> categories;
+  for (const ReferenceClip& c : clips) {
+    durations.push_back(c.duration());
+    categories.push_back(c.category);
+  }
+  for (const auto& [category, share] : config.sampling_category_share) {
+    if (std::find(categories.begin(), categories.end(), category) != categories.end()) continue;
+    std::set<std::string> present(categories.begin(), categories.end());
+    std::string list;
+    for (const std::string& p : present) list += (list.empty() ? "" : ", ") + (p.empty() ? std::string("(none)") : p);
+    const std::string key = "sampling.category_share";
+    throw InputError((config.where.count(key) ? config.where.at(key) : file + ": ") + "key '" + key + "." + category +
+                     "': no reference clip has this category (the clips' categories: " + list + ")");
+  }
+  sampler = std::make_unique<StartSampler>(durations, config.bin_seconds, config.sampling_alpha, config.sampling_uniform_ratio,
+                                           categories, config.sampling_category_share);
   start_rng = SplitMix64Stream(SplitMix64(options.seed ^ 0x5354415254ull));
   if (options.num_envs < 1) throw InputError("the tracking environment needs at least one world (num_envs >= 1)");
   if (options.threads < 1) throw InputError("threads must be >= 1");

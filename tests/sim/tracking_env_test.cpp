@@ -112,6 +112,20 @@ TEST(TrackingConfig, ATrainingConfigMayNameItsEnvironmentFile) {
     EXPECT_EQ(added.terminations.back().term, "body_position_error");
     EXPECT_EQ(added.terminations.back().parameters.at("threshold"), 0.4);
   }
+  // Its [sampling] keys replace the environment's.
+  std::ofstream(dir + "/shares.toml") << "environment = \"" << env << "\"\n[sampling]\nalpha = 0.01\n"
+                                      << "category_share = { walk = 0.25, walk-turn-left = 0.125 }\n";
+  const TrackingEnvConfig shares = LoadTrackingEnvConfig(dir + "/shares.toml");
+  EXPECT_EQ(shares.sampling_alpha, 0.01);
+  EXPECT_EQ(shares.sampling_uniform_ratio, 0.1);  // the environment's
+  EXPECT_EQ(shares.sampling_category_share, (std::map<std::string, double>{{"walk", 0.25}, {"walk-turn-left", 0.125}}));
+  std::ofstream(dir + "/over.toml") << "environment = \"" << env << "\"\n[sampling]\ncategory_share = { walk = 0.75, run = 0.5 }\n";
+  try {
+    LoadTrackingEnvConfig(dir + "/over.toml");
+    ADD_FAILURE() << "accepted shares summing over 1";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("over.toml:3: key 'sampling.category_share': the shares sum to 1.25"), std::string::npos) << e.what();
+  }
   std::ofstream(dir + "/twice_termination.toml") << "environment = \"" << env << "\"\n[[termination]]\nterm = \"anchor_height\"\n";
   try {
     LoadTrackingEnvConfig(dir + "/twice_termination.toml");
@@ -147,6 +161,8 @@ TEST(TrackingConfig, BadEntriesNameTheLineAndWhatWasExpected) {
   ExpectConfigError("[[event]]\nterm = \"push\"\nmode = \"interval\"\ninterval_s = [3, 1]\n", "expected [min, max] seconds");
   ExpectConfigError("[ppo]\nlr = 1\n", "key 'ppo': unknown key");
   ExpectConfigError("[env]\ndecimation = 0\n", "key 'env.decimation': expected an integer >= 1");
+  ExpectConfigError("[sampling]\ncategory_share = { walk = 0 }\n", "bad.toml:14: key 'sampling.category_share.walk': expected a share in (0, 1]");
+  ExpectConfigError("[sampling]\ncategory_share = { walk = \"half\" }\n", "key 'sampling.category_share.walk': expected a number");
   EXPECT_NO_THROW(ParseTrackingEnvConfig(ConfigText() + "[ppo]\nlr = 1\n", "ok.toml", {"ppo"}));
 }
 
@@ -205,6 +221,36 @@ TEST(StartSampler, FailuresDrawStartsTowardsTheirBins) {
   EXPECT_NEAR(in_bin / 2000.0, 0.525 / 0.6, 0.03);
   sampler.EndStep();  // no failure in this step: the level halves
   EXPECT_NEAR(sampler.ClipFailureLevels()[0], 0.25, 1e-12);
+}
+
+TEST(StartSampler, ACategoryShareKeepsThatShareOfTheStartsWhereverTheFailuresAre) {
+  // Clips: walk (2 bins), wave (1 bin), wave (1 bin); a third of the starts is kept on the walk.
+  StartSampler sampler({2.0, 1.0, 1.0}, 1.0, 1.0, 0.0, {"walk", "wave", "wave"}, {{"walk", 1.0 / 3.0}});
+  for (double p : sampler.Probabilities()) EXPECT_NEAR(p, 0.25, 1e-12);  // no failure yet: uniform
+  sampler.RecordFailure(2, 0.5);
+  sampler.EndStep();
+  // The rule alone puts every start in the failing wave bin; the walk keeps 1/3, uniform over its
+  // bins while it has no failure of its own.
+  std::vector<double> p = sampler.Probabilities();
+  EXPECT_NEAR(p[0], 1.0 / 6.0, 1e-12);
+  EXPECT_NEAR(p[1], 1.0 / 6.0, 1e-12);
+  EXPECT_NEAR(p[2], 0.0, 1e-12);
+  EXPECT_NEAR(p[3], 2.0 / 3.0, 1e-12);
+  sampler.RecordFailure(0, 1.5);  // a walk failure in its second bin: the walk's share follows it
+  sampler.RecordFailure(2, 0.5);  // (alpha 1: a level is this step's failures)
+  sampler.EndStep();
+  p = sampler.Probabilities();
+  EXPECT_NEAR(p[0], 0.0, 1e-12);
+  EXPECT_NEAR(p[1], 1.0 / 3.0 + 2.0 / 3.0 * 0.5, 1e-12);
+  EXPECT_NEAR(p[3], 2.0 / 3.0 * 0.5, 1e-12);
+  SplitMix64Stream rng(5);
+  int walk = 0;
+  for (int i = 0; i < 3000; ++i) walk += sampler.Draw(rng).clip == 0;
+  EXPECT_NEAR(walk / 3000.0, 2.0 / 3.0, 0.03);
+
+  EXPECT_THROW(StartSampler({1.0}, 1.0, 0.5, 0.1, {"walk"}, {{"run", 0.2}}), std::invalid_argument);
+  EXPECT_THROW(StartSampler({1.0, 1.0}, 1.0, 0.5, 0.1, {"walk", "run"}, {{"run", 0.6}, {"walk", 0.6}}), std::invalid_argument);
+  EXPECT_THROW(StartSampler({1.0}, 1.0, 0.5, 0.1, {}, {{"walk", 0.2}}), std::invalid_argument);
 }
 
 TEST(TrackingTerms, ReanchoringMovesTheReferenceOntoTheRobotAnchor) {
@@ -400,6 +446,18 @@ TEST(TrackingEnv, ConfigEntriesTheModelOrClipsCannotServeAreInputErrors) {
   clip.joint_names[3] = "renamed";
   EXPECT_THROW(TrackingEnv(QuietConfig(), ProjectG1(), {clip}, {}), InputError);
   EXPECT_THROW(TrackingEnv(QuietConfig(), ProjectG1(), {}, {}), InputError);
+  c = QuietConfig();
+  c.sampling_category_share = {{"run", 0.5}};
+  try {
+    ReferenceClip wave = WaveClip(1.0);
+    wave.category = "wave";
+    TrackingEnv(c, ProjectG1(), {StandingClip(1.0), wave}, {});
+    ADD_FAILURE() << "accepted a share for a category no clip has";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'sampling.category_share.run': no reference clip has this category (the clips' categories: (none), wave)"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
