@@ -379,6 +379,27 @@ RowMatrix Rollout(int threads, std::uint64_t seed, VecX* rewards) {
   return step.policy_observation;
 }
 
+TEST(TrackingEnv, ACategoryShareOfOneStartsEveryWorldOnThatCategory) {
+  ReferenceClip stand = StandingClip(2.0), wave = WaveClip(2.0);
+  stand.category = "stand";
+  wave.category = "wave";
+  TrackingEnvOptions o;
+  o.num_envs = 16;
+  o.randomize = false;
+  TrackingEnvConfig c = QuietConfig();
+  auto clips_started = [&](const TrackingEnvConfig& config) {
+    TrackingEnv env(config, ProjectG1(), {stand, wave}, o);
+    TrackingStep step;
+    env.Reset(&step);
+    std::vector<int> count(2, 0);
+    for (int i = 0; i < o.num_envs; ++i) ++count[env.clip(i)];
+    return count;
+  };
+  EXPECT_GT(clips_started(c)[1], 0);  // without a share both clips are drawn
+  c.sampling_category_share = {{"wave", 1.0}};
+  EXPECT_EQ(clips_started(c), (std::vector<int>{0, 16}));
+}
+
 TEST(TrackingEnv, SameSeedSameResultsWhateverTheThreadCount) {
   VecX r1, r2, r3;
   const RowMatrix a = Rollout(1, 7, &r1);
