@@ -25,8 +25,8 @@
 // A training config may instead name the environment file: environment = "g1_tracking.toml"
 // (relative to it), beside its own tables, and add [[reward]] and [[termination]] terms to the
 // environment's (e.g. PP-Opt's plausibility terms, PHC's body_position_error; a term the
-// environment already has is an error); the keys of its [sampling] replace the environment's. Every error is an InputError "file:LINE: key '...':
-// expected ...".
+// environment already has is an error); the keys of its [sampling] replace the environment's.
+// Every error is an InputError "file:LINE: key '...': expected ...".
 #pragma once
 
 #include <limits>

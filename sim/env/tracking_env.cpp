@@ -297,7 +297,9 @@ void TrackingEnv::Impl::Build() {
     durations.push_back(c.duration());
     categories.push_back(c.category);
   }
-  for (const auto& [category, share] : config.sampling_category_share) {
+  // The category shares steer adaptive sampling only (evaluation and deployment start where they choose).
+  const std::map<std::string, double> no_shares, &shares = options.adaptive_sampling ? config.sampling_category_share : no_shares;
+  for (const auto& [category, share] : shares) {
     if (std::find(categories.begin(), categories.end(), category) != categories.end()) continue;
     std::set<std::string> present(categories.begin(), categories.end());
     std::string list;
@@ -307,7 +309,7 @@ void TrackingEnv::Impl::Build() {
                      "': no reference clip has this category (the clips' categories: " + list + ")");
   }
   sampler = std::make_unique<StartSampler>(durations, config.bin_seconds, config.sampling_alpha, config.sampling_uniform_ratio,
-                                           categories, config.sampling_category_share);
+                                           categories, shares);
   start_rng = SplitMix64Stream(SplitMix64(options.seed ^ 0x5354415254ull));
   if (options.num_envs < 1) throw InputError("the tracking environment needs at least one world (num_envs >= 1)");
   if (options.threads < 1) throw InputError("threads must be >= 1");

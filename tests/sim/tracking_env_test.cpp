@@ -479,6 +479,9 @@ TEST(TrackingEnv, ConfigEntriesTheModelOrClipsCannotServeAreInputErrors) {
               std::string::npos)
         << e.what();
   }
+  TrackingEnvOptions evaluation;  // an evaluation or a deployment draws no starts: its clips need no such category
+  evaluation.adaptive_sampling = false;
+  EXPECT_NO_THROW(TrackingEnv(c, ProjectG1(), {StandingClip(1.0)}, evaluation));
 }
 
 }  // namespace
