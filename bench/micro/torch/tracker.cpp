@@ -12,6 +12,11 @@
 // setup and the final save are left out. Counters: policy_steps_per_s and the split of that time,
 // collect_share (rollout) and learn_share (update); collect_steps_per_s and learn_steps_per_s
 // are the rates each half alone would allow.
+// Measured (2-core AMD EPYC VM, the two trainings of the day paused, medians of 3 repetitions,
+// 2026-12-25): 2 threads 6.33k policy steps/s, of which the rollout takes 58% (10.8k/s alone) and
+// the update 42% (15.2k/s alone); 1 thread 3.72k/s (6.0k / 9.7k). perf on a live training: ~35% of
+// the time in sgemm (the update's forward and backward passes), ~50% in the Bullet step
+// (JointSpaceInertia, contacts, the row solver). The 10k/s aim needs both halves about halved.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
