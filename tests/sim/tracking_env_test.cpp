@@ -119,29 +119,22 @@ TEST(TrackingConfig, ATrainingConfigMayNameItsEnvironmentFile) {
   EXPECT_EQ(shares.sampling_alpha, 0.01);
   EXPECT_EQ(shares.sampling_uniform_ratio, 0.1);  // the environment's
   EXPECT_EQ(shares.sampling_category_share, (std::map<std::string, double>{{"walk", 0.25}, {"walk-turn-left", 0.125}}));
-  std::ofstream(dir + "/over.toml") << "environment = \"" << env << "\"\n[sampling]\ncategory_share = { walk = 0.75, run = 0.5 }\n";
-  try {
-    LoadTrackingEnvConfig(dir + "/over.toml");
-    ADD_FAILURE() << "accepted shares summing over 1";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("over.toml:3: key 'sampling.category_share': the shares sum to 1.25"), std::string::npos) << e.what();
-  }
-  std::ofstream(dir + "/twice_termination.toml") << "environment = \"" << env << "\"\n[[termination]]\nterm = \"anchor_height\"\n";
-  try {
-    LoadTrackingEnvConfig(dir + "/twice_termination.toml");
-    ADD_FAILURE() << "accepted a termination term the environment has";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("twice_termination.toml:2: key 'termination[0].term'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("already a term of the environment"), std::string::npos) << e.what();
-  }
-  std::ofstream(dir + "/twice.toml") << "environment = \"" << env << "\"\n[[reward]]\nterm = \"body_pos\"\nweight = 2.0\n";
-  try {
-    LoadTrackingEnvConfig(dir + "/twice.toml");
-    ADD_FAILURE() << "accepted a reward term the environment has";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("twice.toml:2: key 'reward[0].term'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("already a term of the environment"), std::string::npos) << e.what();
-  }
+  // Errors name the training config's line.
+  auto expect_error = [&](const std::string& name, const std::string& tables, const std::vector<std::string>& messages) {
+    std::ofstream(dir + "/" + name) << "environment = \"" << env << "\"\n" << tables;
+    try {
+      LoadTrackingEnvConfig(dir + "/" + name);
+      ADD_FAILURE() << "accepted " << name;
+    } catch (const InputError& e) {
+      for (const std::string& m : messages) EXPECT_NE(std::string(e.what()).find(m), std::string::npos) << e.what();
+    }
+  };
+  expect_error("over.toml", "[sampling]\ncategory_share = { walk = 0.75, run = 0.5 }\n",
+               {"over.toml:3: key 'sampling.category_share': the shares sum to 1.25"});
+  expect_error("twice_termination.toml", "[[termination]]\nterm = \"anchor_height\"\n",
+               {"twice_termination.toml:2: key 'termination[0].term'", "already a term of the environment"});
+  expect_error("twice.toml", "[[reward]]\nterm = \"body_pos\"\nweight = 2.0\n",
+               {"twice.toml:2: key 'reward[0].term'", "already a term of the environment"});
 }
 
 void ExpectConfigError(const std::string& extra, const std::string& message) {
