@@ -5,10 +5,10 @@
 #include <array>
 #include <chrono>
 #include <csignal>
-#include <thread>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <thread>
 #include <sys/wait.h>
 
 namespace rfb::test {

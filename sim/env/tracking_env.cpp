@@ -298,7 +298,8 @@ void TrackingEnv::Impl::Build() {
     categories.push_back(c.category);
   }
   // The category shares steer adaptive sampling only (evaluation and deployment start where they choose).
-  const std::map<std::string, double> no_shares, &shares = options.adaptive_sampling ? config.sampling_category_share : no_shares;
+  const std::map<std::string, double> shares =
+      options.adaptive_sampling ? config.sampling_category_share : std::map<std::string, double>{};
   for (const auto& [category, share] : shares) {
     if (std::find(categories.begin(), categories.end(), category) != categories.end()) continue;
     std::set<std::string> present(categories.begin(), categories.end());

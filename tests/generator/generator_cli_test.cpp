@@ -182,8 +182,6 @@ TEST(GeneratorCli, TrainMgThenGenerateWritesFeaturesJointsLatentsAndPictures) {
   EXPECT_NE(result.output.find("motion generator fine-tuned: 1 epochs on 3 clips"), std::string::npos) << result.output;
 }
 
-// MLD's global latent end to end: train-mg on a global-token VAE, then `generate` (a text and
-// --dataset) writes motions of the requested length whose latents .npy are the clip's 1 x D token.
 TEST(GeneratorCli, TheReadmesExampleRunsOnTheCommittedGenerator) {
   // README: rfb generate "a person walks forward" --n 4 --seed 0 --out gen (here 1 sample of 2 s).
   const std::string dir = test::TempDir();
@@ -213,6 +211,8 @@ TEST(GeneratorCli, ATrainingKilledWithSigkillResumesToTheFileOfAStraightRun) {
   EXPECT_EQ(ReadText(dir + "/killed.ckpt"), ReadText(dir + "/straight.ckpt"));
 }
 
+// MLD's global latent end to end: train-mg on a global-token VAE, then `generate` (a text and
+// --dataset) writes motions of the requested length whose latents .npy are the clip's 1 x D token.
 TEST(GeneratorCli, AGlobalLatentGeneratorTrainsAndGeneratesWithItsOneTokenPerMotion) {
   const std::string dir = test::TempDir();
   WriteSmallCorpus(dir, 60, 13);
