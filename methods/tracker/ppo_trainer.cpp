@@ -132,7 +132,24 @@ PpoIteration IterationFromJson(const nlohmann::json& j) {
   return it;
 }
 
-void WriteLog(const std::string& dir, const std::vector<PpoIteration>& log, const std::vector<std::string>& reward_names) {
+// Where the start sampler sends the starts and where its failure levels sit, summed per clip
+// category (clips without one count as "(none)"): what the summary shows of a many-clip run.
+nlohmann::json SamplingByCategory(const sim::TrackingEnv& env) {
+  const std::vector<double> starts = env.sampler().ClipProbabilities();
+  const std::vector<double> failures = env.sampler().ClipFailureLevels();
+  double failure_total = 0.0;
+  for (double f : failures) failure_total += f;
+  std::map<std::string, double> start_share, failure_share;
+  for (size_t c = 0; c < env.clips().size(); ++c) {
+    const std::string& category = env.clips()[c].category.empty() ? "(none)" : env.clips()[c].category;
+    start_share[category] += starts[c];
+    failure_share[category] += failure_total > 0.0 ? failures[c] / failure_total : 0.0;
+  }
+  return {{"start_share_by_category", start_share}, {"failure_share_by_category", failure_share}};
+}
+
+void WriteLog(const std::string& dir, const std::vector<PpoIteration>& log, const std::vector<std::string>& reward_names,
+              const nlohmann::json& sampling) {
   std::ostringstream csv;
   csv << "iteration,env_steps,mean_step_reward,episodes,episode_return,episode_seconds,success";
   for (const std::string& r : reward_names) csv << ",reward_" << r;
@@ -159,6 +176,7 @@ void WriteLog(const std::string& dir, const std::vector<PpoIteration>& log, cons
   if (!log.empty()) {  // the last iteration as JSON, for profiles' metrics
     nlohmann::json summary = IterationJson(log.back());
     summary["reward_names"] = reward_names;
+    summary["sampling"] = sampling;
     WriteFileAtomically((fs::path(dir) / "training_summary.json").string(), summary.dump(2) + "\n");
   }
 
@@ -463,7 +481,7 @@ PpoSummary TrainTracker(const sim::TrackingEnvConfig& env_config, const sim::Rob
     }
     spec.source = source;
     SaveTorchScriptModule(spec, (fs::path(options.run_dir) / "policy.pt").string());
-    WriteLog(options.run_dir, log, env.reward_names());
+    WriteLog(options.run_dir, log, env.reward_names(), SamplingByCategory(env));
   };
 
   training::LoopOptions loop;

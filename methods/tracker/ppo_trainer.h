@@ -15,7 +15,8 @@
 //   policy.pt           the actor with its observation normaliser as one TorchScript module
 //                       (observation -> action), written with every state
 //   deploy.toml         how to run it (rfb track train writes it): the environment, the policy
-//   training_log.csv    one row per iteration (see PpoIteration); training_summary.json the last one
+//   training_log.csv    one row per iteration (see PpoIteration); training_summary.json the last
+//                       one, plus the start sampler's start and failure shares per clip category
 //   training_curves.svg return, episode length, success, each reward term, std, rates
 #pragma once
 

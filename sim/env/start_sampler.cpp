@@ -111,6 +111,14 @@ void StartSampler::set_levels(const Levels& levels) {
   pending_ = levels.pending;
 }
 
+std::vector<double> StartSampler::ClipProbabilities() const {
+  const std::vector<double> p = Probabilities();
+  std::vector<double> out(durations_.size(), 0.0);
+  for (size_t c = 0; c < durations_.size(); ++c)
+    for (int b = first_bin_[c]; b < first_bin_[c + 1]; ++b) out[c] += p[b];
+  return out;
+}
+
 std::vector<double> StartSampler::ClipFailureLevels() const {
   std::vector<double> levels(durations_.size(), 0.0);
   for (size_t c = 0; c < durations_.size(); ++c)

@@ -42,6 +42,8 @@ class StartSampler {
 
   // p(bin) of every bin, in clip order (sums to 1).
   std::vector<double> Probabilities() const;
+  // p(clip): the sum of Probabilities() over each clip's bins (where the starts go), for logs.
+  std::vector<double> ClipProbabilities() const;
   // The failure level per clip (sum over its bins), for logs.
   std::vector<double> ClipFailureLevels() const;
   int BinOf(int clip, double time) const;

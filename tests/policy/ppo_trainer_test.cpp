@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <nlohmann/json.hpp>
 
 #include "methods/ppopt/plausibility_rewards.h"
 #include "methods/retarget/reference_library.h"
@@ -48,12 +49,14 @@ std::string WriteConfig(const std::string& dir, int iterations) {
   fs::create_directories(dir + "/refs");
   retarget::WriteReferenceClipNpz(dir + "/refs/wave_left.npz", Clip("wave_left", "left_shoulder_pitch_joint", 0.4));
   retarget::WriteReferenceClipNpz(dir + "/refs/wave_right.npz", Clip("wave_right", "right_shoulder_pitch_joint", 0.4));
+  std::ofstream(dir + "/categories.txt") << "wave_left left_arm\nwave_right right_arm\n";
   std::ifstream in(test::SourcePath("data/tracker/g1_tracking.toml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string relative = "model = \"../robots/g1/g1_29dof.xml\"";
   text.replace(text.find(relative), relative.size(), "model = \"" + test::SourcePath("data/robots/g1/g1_29dof.xml") + "\"");
   text += "\n[ppo]\nnum_envs = 8\nthreads = 2\nsteps_per_env = 16\niterations = " + std::to_string(iterations) +
-          "\nsave_every = 2\nactor_hidden = [32, 32]\ncritic_hidden = [32, 32]\n[references]\nmotions = \"refs\"\n";
+          "\nsave_every = 2\nactor_hidden = [32, 32]\ncritic_hidden = [32, 32]\n[references]\nmotions = \"refs\"\n" +
+          "categories = \"categories.txt\"\n";
   const std::string path = dir + "/train.toml";
   std::ofstream(path) << text;
   return path;
@@ -92,6 +95,17 @@ TEST(PpoTrainer, AStoppedAndResumedRunEndsWithTheWeightsOfOneStraightRun) {
     EXPECT_TRUE(fs::exists(dir + "/straight/" + f)) << f;
   EXPECT_GT(straight.log.back().env_steps, 0);
   EXPECT_TRUE(std::isfinite(straight.log.back().value_loss));
+  // The summary says where the start sampler sends the starts, per clip category.
+  std::ifstream summary_file(dir + "/straight/training_summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(summary_file);
+  EXPECT_EQ(summary.at("iteration").get<int>(), 4);
+  const nlohmann::json& starts = summary.at("sampling").at("start_share_by_category");
+  ASSERT_EQ(starts.size(), 2u) << starts.dump();
+  const double left = starts.at("left_arm").get<double>(), right = starts.at("right_arm").get<double>();
+  EXPECT_GT(left, 0.0);
+  EXPECT_GT(right, 0.0);
+  EXPECT_NEAR(left + right, 1.0, 1e-9);
+  EXPECT_EQ(summary.at("sampling").at("failure_share_by_category").size(), 2u);
 
   // Stop after iteration 1 (the flag is checked before every iteration), then resume to 4.
   std::atomic<bool> stop{false};

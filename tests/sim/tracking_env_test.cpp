@@ -203,6 +203,10 @@ TEST(StartSampler, FailuresDrawStartsTowardsTheirBins) {
   // level 0.5 in bin 1, floor 0.1 / 4 everywhere: p = (0.025, 0.525, 0.025, 0.025) / 0.6
   EXPECT_NEAR(p[1], 0.525 / 0.6, 1e-12);
   EXPECT_NEAR(p[3], 0.025 / 0.6, 1e-12);
+  const std::vector<double> per_clip = sampler.ClipProbabilities();  // clip 0: bins 0-2
+  ASSERT_EQ(per_clip.size(), 2u);
+  EXPECT_NEAR(per_clip[0], 0.575 / 0.6, 1e-12);
+  EXPECT_NEAR(per_clip[1], 0.025 / 0.6, 1e-12);
   SplitMix64Stream rng(3);
   int in_bin = 0;
   for (int i = 0; i < 2000; ++i) {
