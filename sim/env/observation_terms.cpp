@@ -162,8 +162,9 @@ ObservationBuilder::ObservationBuilder(const std::vector<ObservationTermConfig>&
       if (!std::isfinite(value)) Fail(config.where, "observation term '" + d->name + "': parameter '" + key + "' must be finite");
       t.parameters[key] = value;
     }
-    if (t.parameters.count("period") && !(t.parameters["period"] > 0.0))
-      Fail(config.where, "observation term '" + d->name + "': period must be > 0");
+    for (const char* positive : {"period", "seconds"})
+      if (t.parameters.count(positive) && !(t.parameters[positive] > 0.0))
+        Fail(config.where, "observation term '" + d->name + "': " + positive + " must be > 0");
     const int n = d->size(num_joints, tracked_bodies);
     if (config.scale.size() == 1) {
       t.scale = VecX::Constant(n, config.scale[0]);

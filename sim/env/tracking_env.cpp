@@ -376,6 +376,8 @@ void TrackingEnv::Impl::UpdateFrame(World& w) {
   const size_t nb = tracked_model_bodies.size();
   f.episode_time = w.episode_time;
   f.reference_time = w.clip_time;
+  f.clip = &clips[w.clip];
+  f.clip_joints = &binding.joints;
   f.robot_pos.resize(nb);
   f.robot_quat.resize(nb);
   f.robot_lin_vel.resize(nb);

@@ -29,6 +29,12 @@
 // Observation terms (added to the observation registry; need the tracking frame):
 //   reference_anchor_pos_b  3   reference anchor position in the robot anchor's frame
 //   reference_anchor_ori_b  6   first two columns of R_a^T R_ref,a (row-major)
+//   reference_anchor_lin_vel_b, reference_anchor_ang_vel_b  3 each  the reference anchor's
+//                                velocities in the robot anchor's frame
+//   reference_joint_pos_ahead  n  the reference's joint angles `seconds` ahead (0.1 s) minus
+//                                this step's: what the actor must start moving towards now (a
+//                                fast onset from rest is invisible in this step's angles and
+//                                velocities); clamped at the clip's end
 //   body_pos_b             3B   robot tracked bodies' positions in the robot anchor's frame
 //   body_ori_b             6B   their orientations relative to the anchor, two columns each
 // Events (sim/env/tracking_env.h applies them): see EventTermDefinition.
@@ -39,6 +45,7 @@
 #include <vector>
 
 #include "sim/env/observation_terms.h"
+#include "sim/env/reference_clip.h"
 #include "sim/util/random.h"
 
 namespace rfb::sim {
@@ -57,6 +64,8 @@ struct TrackingFrame {
   std::vector<Quat> ref_quat_anchored;
   VecX joint_pos, joint_vel;           // policy joints, policy order
   VecX ref_joint_pos, ref_joint_vel;
+  const ReferenceClip* clip = nullptr;        // the reference clip, for terms that look ahead in it
+  const std::vector<int>* clip_joints = nullptr;  // clip joint per policy joint
   VecX soft_lower, soft_upper;         // soft joint limits, policy order
   VecX action, last_action;            // this step's policy output and the one before
   VecX contact_force;                  // per RobotModel body: ground normal force, N

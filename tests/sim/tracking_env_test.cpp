@@ -3,9 +3,9 @@
 // behaviour (reference-state starts, failures, determinism over seeds and thread counts).
 #include <gtest/gtest.h>
 
-#include <fstream>
-
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 
 #include "sim/env/reference_clip.h"
@@ -323,6 +323,40 @@ TEST(TrackingEnv, TheReferenceAnchorVelocityIsSeenInTheRobotAnchorFrame) {
   TrackingEnv still(c, ProjectG1(), {StandingClip(3.0)}, o);
   still.Reset(&step);
   EXPECT_NEAR(step.policy_observation.row(0).norm(), 0.0, 1e-6);
+}
+
+TEST(TrackingEnv, TheReferenceAheadIsTheClipsJointAnglesThatFarOnClampedAtItsEnd) {
+  TrackingEnvOptions o;
+  o.num_envs = 1;
+  o.randomize = false;
+  TrackingEnvConfig c = QuietConfig();
+  c.events.clear();
+  ObservationTermConfig ahead;
+  ahead.term = "reference_joint_pos_ahead";
+  ahead.parameters["seconds"] = 0.2;
+  c.policy_observation.terms = {ahead};
+  c.policy_observation.noise = {0.0};
+  TrackingEnv env(c, ProjectG1(), {WaveClip(4.0)}, o);  // shoulder 0.5 sin(pi t)
+  ASSERT_EQ(env.policy_observation_size(), 29);
+  const auto names = env.joint_names();
+  const long shoulder = std::find(names.begin(), names.end(), "left_shoulder_pitch_joint") - names.begin();
+  TrackingStep step;
+  env.Reset(&step);
+  env.StartEpisode(0, 0, 1.0, false, &step);
+  EXPECT_NEAR(step.policy_observation(0, shoulder), 0.5 * (std::sin(1.2 * std::numbers::pi) - std::sin(std::numbers::pi)), 1e-9);
+  EXPECT_NEAR(step.policy_observation.row(0).norm(), std::abs(step.policy_observation(0, shoulder)), 1e-9);  // nothing else moves
+  env.StartEpisode(0, 0, 3.95, false, &step);  // 0.2 s ahead is past the end: the last frame
+  EXPECT_NEAR(step.policy_observation(0, shoulder), 0.5 * (std::sin(4.0 * std::numbers::pi) - std::sin(3.95 * std::numbers::pi)), 1e-3);
+  // A look-ahead of zero or less is a config error.
+  c.policy_observation.terms[0].parameters["seconds"] = 0.0;
+  c.policy_observation.terms[0].where = "env.toml:7";
+  try {
+    TrackingEnv bad(c, ProjectG1(), {WaveClip(4.0)}, o);
+    ADD_FAILURE() << "seconds = 0 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("env.toml:7"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("seconds must be > 0"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TrackingEnv, ZeroActionsOnTheTrackingGainsFallAndTheFailureIsSampledMore) {
