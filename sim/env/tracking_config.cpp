@@ -135,7 +135,9 @@ void ReadSampling(TomlTableReader& top, const std::string& path, TrackingEnvConf
     if (c->sampling_category_share.empty()) r.Fail(*shares, "category_share", "expected category = share entries, e.g. { walk = 0.2 }");
     if (total > 1.0 + 1e-12) r.Fail(*shares, "category_share", "the shares sum to " + std::to_string(total) + ", expected at most 1");
   }
-  r.RejectUnknown({"bin_seconds", "alpha", "uniform_ratio", "category_share"});
+  if (r.Positive("clip_start_share", &c->sampling_clip_start_share, true) && c->sampling_clip_start_share > 1.0)
+    r.Fail(*sampling->get("clip_start_share"), "clip_start_share", "expected a share in [0, 1]");
+  r.RejectUnknown({"bin_seconds", "alpha", "uniform_ratio", "category_share", "clip_start_share"});
 }
 
 }  // namespace

@@ -155,6 +155,14 @@ struct TrackingEnv::Impl {
   void BuildWorld(int index);
   void StartWorld(World& w, int clip, double time, bool with_events);
   void UpdateFrame(World& w);
+  // A training start: the sampler's clip and time, or that clip's first frame for the config's
+  // clip_start_share of the starts (an extra draw only when that share is set).
+  StartSampler::Start DrawStart() {
+    StartSampler::Start start = sampler->Draw(start_rng);
+    const double share = options.adaptive_sampling ? config.sampling_clip_start_share : 0.0;
+    if (share > 0.0 && start_rng.Uniform() < share) start.time = 0.0;
+    return start;
+  }
   void StepWorld(World& w, const Eigen::Ref<const VecX>& action, TrackingStep* out, int row);
   void Observe(World& w, TrackingStep* out, int row, bool critic_into_final = false);
   // A reset or interval event on a state (qpos, qvel).
@@ -721,7 +729,7 @@ void TrackingEnv::Reset(TrackingStep* out) {
   const int n = num_envs();
   Shape(out, n, policy_observation_size(), critic_observation_size(), static_cast<int>(m.rewards.size()));
   std::vector<StartSampler::Start> starts(n);
-  for (int i = 0; i < n; ++i) starts[i] = m.sampler->Draw(m.start_rng);
+  for (int i = 0; i < n; ++i) starts[i] = m.DrawStart();
   m.pool->ParallelFor(n, [&](int i) {
     m.StartWorld(m.worlds[i], starts[i].clip, starts[i].time, true);
     m.Observe(m.worlds[i], out, i);
@@ -776,7 +784,7 @@ void TrackingEnv::Step(const RowMatrix& actions, TrackingStep* out) {
     }
   }
   m.sampler->EndStep();
-  for (size_t k = 0; k < restart.size(); ++k) starts.push_back(m.sampler->Draw(m.start_rng));
+  for (size_t k = 0; k < restart.size(); ++k) starts.push_back(m.DrawStart());
 
   std::vector<int> restart_of(n, -1);
   for (size_t k = 0; k < restart.size(); ++k) restart_of[restart[k]] = static_cast<int>(k);

@@ -114,9 +114,10 @@ TEST(TrackingConfig, ATrainingConfigMayNameItsEnvironmentFile) {
   }
   // Its [sampling] keys replace the environment's.
   std::ofstream(dir + "/shares.toml") << "environment = \"" << env << "\"\n[sampling]\nalpha = 0.01\n"
-                                      << "category_share = { walk = 0.25, walk-turn-left = 0.125 }\n";
+                                      << "category_share = { walk = 0.25, walk-turn-left = 0.125 }\nclip_start_share = 0.25\n";
   const TrackingEnvConfig shares = LoadTrackingEnvConfig(dir + "/shares.toml");
   EXPECT_EQ(shares.sampling_alpha, 0.01);
+  EXPECT_EQ(shares.sampling_clip_start_share, 0.25);
   EXPECT_EQ(shares.sampling_uniform_ratio, 0.1);  // the environment's
   EXPECT_EQ(shares.sampling_category_share, (std::map<std::string, double>{{"walk", 0.25}, {"walk-turn-left", 0.125}}));
   // Errors name the training config's line.
@@ -155,6 +156,7 @@ TEST(TrackingConfig, BadEntriesNameTheLineAndWhatWasExpected) {
   ExpectConfigError("[ppo]\nlr = 1\n", "key 'ppo': unknown key");
   ExpectConfigError("[env]\ndecimation = 0\n", "key 'env.decimation': expected an integer >= 1");
   ExpectConfigError("[sampling]\ncategory_share = { walk = 0 }\n", "bad.toml:14: key 'sampling.category_share.walk': expected a share in (0, 1]");
+  ExpectConfigError("[sampling]\nclip_start_share = 1.5\n", "bad.toml:14: key 'sampling.clip_start_share': expected a share in [0, 1]");
   ExpectConfigError("[sampling]\ncategory_share = { walk = \"half\" }\n", "key 'sampling.category_share.walk': expected a number");
   EXPECT_NO_THROW(ParseTrackingEnvConfig(ConfigText() + "[ppo]\nlr = 1\n", "ok.toml", {"ppo"}));
 }
@@ -429,6 +431,27 @@ TEST(TrackingEnv, ACategoryShareOfOneStartsEveryWorldOnThatCategory) {
   EXPECT_GT(clips_started(c)[1], 0);  // without a share both clips are drawn
   c.sampling_category_share = {{"wave", 1.0}};
   EXPECT_EQ(clips_started(c), (std::vector<int>{0, 16}));
+}
+
+TEST(TrackingEnv, AClipStartShareStartsThatShareOfTheWorldsAtTheirClipsFirstFrame) {
+  TrackingEnvOptions o;
+  o.num_envs = 32;
+  o.randomize = false;
+  TrackingEnvConfig c = QuietConfig();
+  auto starts_at_zero = [&](double share) {
+    c.sampling_clip_start_share = share;
+    TrackingEnv env(c, ProjectG1(), {StandingClip(4.0), WaveClip(4.0)}, o);
+    TrackingStep step;
+    env.Reset(&step);
+    int zero = 0;
+    for (int i = 0; i < o.num_envs; ++i) zero += env.clip_time(i) == 0.0 ? 1 : 0;
+    return zero;
+  };
+  EXPECT_EQ(starts_at_zero(0.0), 0);  // times drawn inside the bins
+  EXPECT_EQ(starts_at_zero(1.0), 32);
+  const int half = starts_at_zero(0.5);
+  EXPECT_GT(half, 8);
+  EXPECT_LT(half, 24);
 }
 
 TEST(TrackingEnv, SameSeedSameResultsWhateverTheThreadCount) {
