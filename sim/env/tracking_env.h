@@ -46,7 +46,8 @@ struct TrackingEnvOptions {
   Engine engine = Engine::kBullet;
   bool auto_reset = true;              // false: a finished world waits for StartEpisode
   bool randomize = true;               // false: no startup/interval events, no observation noise
-  bool adaptive_sampling = true;       // false: starts uniform over clip time ([sampling] category_share unused)
+  // false: starts uniform over clip time ([sampling] category_share and clip_start_share unused)
+  bool adaptive_sampling = true;
 };
 
 // A finished episode.

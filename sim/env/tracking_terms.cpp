@@ -288,20 +288,19 @@ void AppendTrackingObservationTerms(std::vector<ObservationTermDefinition>* term
       [=](const ObservationContext& c, const TermParameters&, double* out) {
         write_in_anchor_frame(*c.tracking, c.tracking->ref_ang_vel[c.tracking->anchor], out);
       });
-  {
-    ObservationTermDefinition d{"reference_joint_pos_ahead", "reference joint angles `seconds` ahead minus this step's (rad)",
-                                {{"seconds", 0.1}}, false, false, [](int joints, int) { return joints; },
-                                [](const ObservationContext& c, const TermParameters& p, double* out) {
-                                  const TrackingFrame& f = *c.tracking;
-                                  if (!f.clip || !f.clip_joints) throw std::logic_error("reference_joint_pos_ahead: no clip in the frame");
-                                  ReferenceSample ahead;
-                                  SampleReferenceClip(*f.clip, std::min(f.reference_time + p.at("seconds"), f.clip->duration()), {}, &ahead);
-                                  for (Eigen::Index i = 0; i < f.ref_joint_pos.size(); ++i)
-                                    out[i] = ahead.joint_pos[(*f.clip_joints)[static_cast<size_t>(i)]] - f.ref_joint_pos[i];
-                                }};
-    d.needs_tracking = true;
-    terms->push_back(std::move(d));
-  }
+  auto joint_pos_ahead = [](const ObservationContext& c, const TermParameters& p, double* out) {
+    const TrackingFrame& f = *c.tracking;
+    if (!f.clip || !f.clip_joints) throw std::logic_error("reference_joint_pos_ahead: no clip in the frame");
+    ReferenceSample ahead;
+    const double time = std::min(f.reference_time + p.at("seconds"), f.clip->duration());
+    SampleReferenceClip(*f.clip, time, {}, &ahead);
+    for (Eigen::Index i = 0; i < f.ref_joint_pos.size(); ++i)
+      out[i] = ahead.joint_pos[(*f.clip_joints)[static_cast<size_t>(i)]] - f.ref_joint_pos[i];
+  };
+  ObservationTermDefinition ahead{"reference_joint_pos_ahead", "reference joint angles `seconds` ahead minus this step's (rad)",
+                                  {{"seconds", 0.1}}, false, false, [](int joints, int) { return joints; }, joint_pos_ahead};
+  ahead.needs_tracking = true;
+  terms->push_back(std::move(ahead));
   add("body_pos_b", "tracked body positions in the robot anchor frame (m)", [](int, int bodies) { return 3 * bodies; },
       [](const ObservationContext& c, const TermParameters&, double* out) {
         const TrackingFrame& f = *c.tracking;

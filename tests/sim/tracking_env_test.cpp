@@ -344,11 +344,13 @@ TEST(TrackingEnv, TheReferenceAheadIsTheClipsJointAnglesThatFarOnClampedAtItsEnd
   const long shoulder = std::find(names.begin(), names.end(), "left_shoulder_pitch_joint") - names.begin();
   TrackingStep step;
   env.Reset(&step);
+  auto wave = [](double t) { return 0.5 * std::sin(std::numbers::pi * t); };
   env.StartEpisode(0, 0, 1.0, false, &step);
-  EXPECT_NEAR(step.policy_observation(0, shoulder), 0.5 * (std::sin(1.2 * std::numbers::pi) - std::sin(std::numbers::pi)), 1e-9);
-  EXPECT_NEAR(step.policy_observation.row(0).norm(), std::abs(step.policy_observation(0, shoulder)), 1e-9);  // nothing else moves
+  const double at_one = step.policy_observation(0, shoulder);
+  EXPECT_NEAR(at_one, wave(1.2) - wave(1.0), 1e-9);
+  EXPECT_NEAR(step.policy_observation.row(0).norm(), std::abs(at_one), 1e-9);  // nothing else moves
   env.StartEpisode(0, 0, 3.95, false, &step);  // 0.2 s ahead is past the end: the last frame
-  EXPECT_NEAR(step.policy_observation(0, shoulder), 0.5 * (std::sin(4.0 * std::numbers::pi) - std::sin(3.95 * std::numbers::pi)), 1e-3);
+  EXPECT_NEAR(step.policy_observation(0, shoulder), wave(4.0) - wave(3.95), 1e-3);
   // A look-ahead of zero or less is a config error.
   c.policy_observation.terms[0].parameters["seconds"] = 0.0;
   c.policy_observation.terms[0].where = "env.toml:7";
