@@ -299,17 +299,23 @@ TEST(TrackingEnv, StartsOnTheReferenceAndScoresFullRewardThere) {
   EXPECT_FALSE(step.terminated[0]);
 }
 
-TEST(TrackingEnv, TheReferenceAnchorVelocityIsSeenInTheRobotAnchorFrame) {
-  TrackingEnvOptions o;
-  o.num_envs = 1;
-  o.randomize = false;
+// One world, no events or noise, and a policy observation of just these terms.
+TrackingEnvConfig ObservingOnly(const std::vector<ObservationTermConfig>& terms, TrackingEnvOptions* o) {
+  o->num_envs = 1;
+  o->randomize = false;
   TrackingEnvConfig c = QuietConfig();
   c.events.clear();
+  c.policy_observation.terms = terms;
+  c.policy_observation.noise.assign(terms.size(), 0.0);
+  return c;
+}
+
+TEST(TrackingEnv, TheReferenceAnchorVelocityIsSeenInTheRobotAnchorFrame) {
   ObservationTermConfig lin, ang;
   lin.term = "reference_anchor_lin_vel_b";
   ang.term = "reference_anchor_ang_vel_b";
-  c.policy_observation.terms = {lin, ang};
-  c.policy_observation.noise = {0.0, 0.0};
+  TrackingEnvOptions o;
+  const TrackingEnvConfig c = ObservingOnly({lin, ang}, &o);
   // The reference walks along world +x at 0.4 m/s; the robot starts on it, so it sees about
   // (0.4, 0, 0) in its torso frame (the standing torso is nearly level) and no turning.
   TrackingEnv env(c, ProjectG1(), {StandingClip(3.0, 0.4)}, o);
@@ -328,16 +334,11 @@ TEST(TrackingEnv, TheReferenceAnchorVelocityIsSeenInTheRobotAnchorFrame) {
 }
 
 TEST(TrackingEnv, TheReferenceAheadIsTheClipsJointAnglesThatFarOnClampedAtItsEnd) {
-  TrackingEnvOptions o;
-  o.num_envs = 1;
-  o.randomize = false;
-  TrackingEnvConfig c = QuietConfig();
-  c.events.clear();
   ObservationTermConfig ahead;
   ahead.term = "reference_joint_pos_ahead";
   ahead.parameters["seconds"] = 0.2;
-  c.policy_observation.terms = {ahead};
-  c.policy_observation.noise = {0.0};
+  TrackingEnvOptions o;
+  TrackingEnvConfig c = ObservingOnly({ahead}, &o);
   TrackingEnv env(c, ProjectG1(), {WaveClip(4.0)}, o);  // shoulder 0.5 sin(pi t)
   ASSERT_EQ(env.policy_observation_size(), 29);
   const auto names = env.joint_names();
