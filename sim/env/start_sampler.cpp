@@ -5,6 +5,17 @@
 #include <stdexcept>
 
 namespace rfb::sim {
+namespace {
+
+// Per-bin values summed over each clip's bins [first_bin[c], first_bin[c + 1]).
+std::vector<double> SumPerClip(const std::vector<int>& first_bin, const std::vector<double>& per_bin) {
+  std::vector<double> out(first_bin.size() - 1, 0.0);
+  for (size_t c = 0; c + 1 < first_bin.size(); ++c)
+    for (int b = first_bin[c]; b < first_bin[c + 1]; ++b) out[c] += per_bin[b];
+  return out;
+}
+
+}  // namespace
 
 StartSampler::StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio,
                            const std::vector<std::string>& clip_categories, const std::map<std::string, double>& category_share)
@@ -111,19 +122,8 @@ void StartSampler::set_levels(const Levels& levels) {
   pending_ = levels.pending;
 }
 
-std::vector<double> StartSampler::ClipProbabilities() const {
-  const std::vector<double> p = Probabilities();
-  std::vector<double> out(durations_.size(), 0.0);
-  for (size_t c = 0; c < durations_.size(); ++c)
-    for (int b = first_bin_[c]; b < first_bin_[c + 1]; ++b) out[c] += p[b];
-  return out;
-}
+std::vector<double> StartSampler::ClipProbabilities() const { return SumPerClip(first_bin_, Probabilities()); }
 
-std::vector<double> StartSampler::ClipFailureLevels() const {
-  std::vector<double> levels(durations_.size(), 0.0);
-  for (size_t c = 0; c < durations_.size(); ++c)
-    for (int b = first_bin_[c]; b < first_bin_[c + 1]; ++b) levels[c] += level_[b];
-  return levels;
-}
+std::vector<double> StartSampler::ClipFailureLevels() const { return SumPerClip(first_bin_, level_); }
 
 }  // namespace rfb::sim

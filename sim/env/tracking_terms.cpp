@@ -291,9 +291,8 @@ void AppendTrackingObservationTerms(std::vector<ObservationTermDefinition>* term
   auto joint_pos_ahead = [](const ObservationContext& c, const TermParameters& p, double* out) {
     const TrackingFrame& f = *c.tracking;
     if (!f.clip || !f.clip_joints) throw std::logic_error("reference_joint_pos_ahead: no clip in the frame");
-    ReferenceSample ahead;
-    const double time = std::min(f.reference_time + p.at("seconds"), f.clip->duration());
-    SampleReferenceClip(*f.clip, time, {}, &ahead);
+    thread_local ReferenceSample ahead;  // per worker thread: no allocation per step
+    SampleReferenceClip(*f.clip, f.reference_time + p.at("seconds"), {}, &ahead);  // clamps at the clip's end
     for (Eigen::Index i = 0; i < f.ref_joint_pos.size(); ++i)
       out[i] = ahead.joint_pos[(*f.clip_joints)[static_cast<size_t>(i)]] - f.ref_joint_pos[i];
   };
