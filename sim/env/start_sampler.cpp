@@ -18,8 +18,9 @@ std::vector<double> SumPerClip(const std::vector<int>& first_bin, const std::vec
 }  // namespace
 
 StartSampler::StartSampler(const std::vector<double>& durations, double bin_seconds, double alpha, double uniform_ratio,
-                           const std::vector<std::string>& clip_categories, const std::map<std::string, double>& category_share)
-    : durations_(durations), bin_seconds_(bin_seconds), alpha_(alpha), uniform_ratio_(uniform_ratio) {
+                           const std::vector<std::string>& clip_categories, const std::map<std::string, double>& category_share,
+                           FailureWeight weight)
+    : durations_(durations), bin_seconds_(bin_seconds), alpha_(alpha), uniform_ratio_(uniform_ratio), weight_(weight) {
   if (durations.empty()) throw std::invalid_argument("StartSampler: no clips");
   if (!(bin_seconds > 0.0) || !(alpha > 0.0 && alpha <= 1.0) || !(uniform_ratio >= 0.0))
     throw std::invalid_argument("StartSampler: bin_seconds > 0, 0 < alpha <= 1, uniform_ratio >= 0 expected");
@@ -32,6 +33,10 @@ StartSampler::StartSampler(const std::vector<double>& durations, double bin_seco
   first_bin_.push_back(bins);
   level_.assign(bins, 0.0);
   pending_.assign(bins, 0.0);
+  if (weight_ == FailureWeight::kRate) {
+    visit_level_.assign(bins, 0.0);
+    visit_pending_.assign(bins, 0.0);
+  }
   bin_group_.assign(bins, -1);
   if (category_share.empty()) return;
   if (clip_categories.size() != durations.size())
@@ -61,18 +66,42 @@ int StartSampler::BinOf(int clip, double time) const {
 
 void StartSampler::RecordFailure(int clip, double time) { pending_[BinOf(clip, time)] += 1.0; }
 
+void StartSampler::RecordVisit(int clip, double time) {
+  if (weight_ == FailureWeight::kRate) visit_pending_[BinOf(clip, time)] += 1.0;
+}
+
 void StartSampler::EndStep() {
   for (size_t b = 0; b < level_.size(); ++b) {
     level_[b] = alpha_ * pending_[b] + (1.0 - alpha_) * level_[b];
     pending_[b] = 0.0;
   }
+  for (size_t b = 0; b < visit_level_.size(); ++b) {
+    visit_level_[b] = alpha_ * visit_pending_[b] + (1.0 - alpha_) * visit_level_[b];
+    visit_pending_[b] = 0.0;
+  }
+}
+
+std::vector<double> StartSampler::RuleWeights() const {
+  if (weight_ == FailureWeight::kCount) return level_;
+  const double n = static_cast<double>(level_.size());
+  double failures = 0.0, visits = 0.0;
+  for (size_t b = 0; b < level_.size(); ++b) {
+    failures += level_[b];
+    visits += visit_level_[b];
+  }
+  if (!(failures > 0.0 && visits > 0.0)) return level_;
+  std::vector<double> w(level_.size());
+  double sum = 0.0;
+  for (size_t b = 0; b < w.size(); ++b) sum += (w[b] = (level_[b] + failures / n) / (visit_level_[b] + visits / n));
+  for (double& x : w) x *= failures / sum;
+  return w;
 }
 
 std::vector<double> StartSampler::Probabilities() const {
-  std::vector<double> p(level_.size());
+  std::vector<double> p = RuleWeights();
   const double floor = uniform_ratio_ / static_cast<double>(level_.size());
   double sum = 0.0;
-  for (size_t b = 0; b < p.size(); ++b) sum += (p[b] = level_[b] + floor);
+  for (size_t b = 0; b < p.size(); ++b) sum += (p[b] += floor);
   if (!(sum > 0.0)) {  // uniform_ratio 0 and no failure yet: uniform
     std::fill(p.begin(), p.end(), 1.0 / static_cast<double>(p.size()));
     return p;
@@ -116,10 +145,13 @@ StartSampler::Start StartSampler::Draw(SplitMix64Stream& rng) const {
 }
 
 void StartSampler::set_levels(const Levels& levels) {
-  if (levels.level.size() != level_.size() || levels.pending.size() != pending_.size())
-    throw std::invalid_argument("StartSampler::set_levels: another clip set (bin count differs)");
+  if (levels.level.size() != level_.size() || levels.pending.size() != pending_.size() ||
+      levels.visit_level.size() != visit_level_.size() || levels.visit_pending.size() != visit_pending_.size())
+    throw std::invalid_argument("StartSampler::set_levels: another clip set or failure weight (bin count differs)");
   level_ = levels.level;
   pending_ = levels.pending;
+  visit_level_ = levels.visit_level;
+  visit_pending_ = levels.visit_pending;
 }
 
 std::vector<double> StartSampler::ClipProbabilities() const { return SumPerClip(first_bin_, Probabilities()); }

@@ -137,7 +137,11 @@ void ReadSampling(TomlTableReader& top, const std::string& path, TrackingEnvConf
   }
   if (r.Positive("clip_start_share", &c->sampling_clip_start_share, true) && c->sampling_clip_start_share > 1.0)
     r.Fail(*sampling->get("clip_start_share"), "clip_start_share", "expected a share in [0, 1]");
-  r.RejectUnknown({"bin_seconds", "alpha", "uniform_ratio", "category_share", "clip_start_share"});
+  if (r.String("failure_weight", &c->sampling_failure_weight) && c->sampling_failure_weight != "count" &&
+      c->sampling_failure_weight != "rate")
+    r.Fail(*sampling->get("failure_weight"), "failure_weight",
+           "expected \"count\" (a bin's failures) or \"rate\" (its failures per step spent in it)");
+  r.RejectUnknown({"bin_seconds", "alpha", "uniform_ratio", "category_share", "clip_start_share", "failure_weight"});
 }
 
 }  // namespace

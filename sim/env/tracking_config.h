@@ -16,7 +16,9 @@
 //              category_share = { walk = 0.2, ... } (optional: that share of the starts is drawn
 //              from the category's own clips, failure-weighted among them; shares sum to <= 1),
 //              clip_start_share 0 (that share of the starts at the drawn clip's first frame, where
-//              evaluation and deployment start, instead of a time inside the drawn bin)
+//              evaluation and deployment start, instead of a time inside the drawn bin),
+//              failure_weight "count" (a bin's failures, BeyondMimic's rule) | "rate" (its
+//              failures per step spent in it: sim/env/start_sampler.h)
 //   [[observation.policy]] / [[observation.critic]]  term, scale, noise (uniform +-, policy
 //              only), and the term's parameters
 //   [observation_options] clip
@@ -84,6 +86,7 @@ struct TrackingEnvConfig {
   double bin_seconds = 1.0, sampling_alpha = 0.001, sampling_uniform_ratio = 0.1;
   std::map<std::string, double> sampling_category_share;  // category -> share of the starts
   double sampling_clip_start_share = 0.0;                 // share of the starts at time 0 of their clip
+  std::string sampling_failure_weight = "count";          // "count" | "rate"
   ObservationGroupConfig policy_observation, critic_observation;
   double observation_clip = std::numeric_limits<double>::infinity();
   std::vector<RewardTermConfig> rewards;

@@ -318,7 +318,8 @@ void TrackingEnv::Impl::Build() {
                      "': no reference clip has this category (the clips' categories: " + list + ")");
   }
   sampler = std::make_unique<StartSampler>(durations, config.bin_seconds, config.sampling_alpha, config.sampling_uniform_ratio,
-                                           categories, shares);
+                                           categories, shares,
+                                           config.sampling_failure_weight == "rate" ? FailureWeight::kRate : FailureWeight::kCount);
   start_rng = SplitMix64Stream(SplitMix64(options.seed ^ 0x5354415254ull));
   if (options.num_envs < 1) throw InputError("the tracking environment needs at least one world (num_envs >= 1)");
   if (options.threads < 1) throw InputError("threads must be >= 1");
@@ -649,6 +650,10 @@ std::string TrackingEnv::SaveState() const {
   const StartSampler::Levels levels = m.sampler->levels();
   out.PutDoubles(levels.level);
   out.PutDoubles(levels.pending);
+  if (m.sampler->failure_weight() == FailureWeight::kRate) {  // count-weighted states keep their old layout
+    out.PutDoubles(levels.visit_level);
+    out.PutDoubles(levels.visit_pending);
+  }
   out.Put(m.start_rng.state());
   return std::move(out.bytes());
 }
@@ -700,6 +705,10 @@ void TrackingEnv::RestoreState(const std::string& bytes) {
   StartSampler::Levels levels;
   levels.level = in.GetDoubles();
   levels.pending = in.GetDoubles();
+  if (m.sampler->failure_weight() == FailureWeight::kRate) {
+    levels.visit_level = in.GetDoubles();
+    levels.visit_pending = in.GetDoubles();
+  }
   try {
     m.sampler->set_levels(levels);
   } catch (const std::invalid_argument&) {
@@ -764,7 +773,9 @@ void TrackingEnv::Step(const RowMatrix& actions, TrackingStep* out) {
   std::vector<StartSampler::Start> starts;
   for (int i = 0; i < n; ++i) {
     Impl::World& w = m.worlds[i];
-    if (!w.active || !w.done) continue;
+    if (!w.active) continue;
+    if (m.options.adaptive_sampling) m.sampler->RecordVisit(w.clip, w.clip_time);
+    if (!w.done) continue;
     EpisodeEnd end;
     end.env = i;
     end.clip = w.clip;

@@ -157,6 +157,7 @@ TEST(TrackingConfig, BadEntriesNameTheLineAndWhatWasExpected) {
   ExpectConfigError("[env]\ndecimation = 0\n", "key 'env.decimation': expected an integer >= 1");
   ExpectConfigError("[sampling]\ncategory_share = { walk = 0 }\n", "bad.toml:14: key 'sampling.category_share.walk': expected a share in (0, 1]");
   ExpectConfigError("[sampling]\nclip_start_share = 1.5\n", "bad.toml:14: key 'sampling.clip_start_share': expected a share in [0, 1]");
+  ExpectConfigError("[sampling]\nfailure_weight = \"often\"\n", "bad.toml:14: key 'sampling.failure_weight': expected \"count\"");
   ExpectConfigError("[sampling]\ncategory_share = { walk = \"half\" }\n", "key 'sampling.category_share.walk': expected a number");
   EXPECT_NO_THROW(ParseTrackingEnvConfig(ConfigText() + "[ppo]\nlr = 1\n", "ok.toml", {"ppo"}));
 }
@@ -250,6 +251,47 @@ TEST(StartSampler, ACategoryShareKeepsThatShareOfTheStartsWhereverTheFailuresAre
   EXPECT_THROW(StartSampler({1.0}, 1.0, 0.5, 0.1, {"walk"}, {{"run", 0.2}}), std::invalid_argument);
   EXPECT_THROW(StartSampler({1.0, 1.0}, 1.0, 0.5, 0.1, {"walk", "run"}, {{"run", 0.6}, {"walk", 0.6}}), std::invalid_argument);
   EXPECT_THROW(StartSampler({1.0}, 1.0, 0.5, 0.1, {}, {{"walk", 0.2}}), std::invalid_argument);
+}
+
+TEST(StartSampler, ARateWeightDrawsTowardsBinsThatFailOftenPerStepSpentInThem) {
+  // Clip 0 is drawn often and fails 2 of its 10 steps; clip 1 is drawn once and fails on it.
+  // Clip 2 is never visited. alpha 1: the levels are this step's counts.
+  auto visit = [](StartSampler& s) {
+    for (int k = 0; k < 10; ++k) s.RecordVisit(0, 0.5);
+    s.RecordVisit(1, 0.5);
+    s.RecordFailure(0, 0.5);
+    s.RecordFailure(0, 0.5);
+    s.RecordFailure(1, 0.5);
+    s.EndStep();
+  };
+  StartSampler count({1.0, 1.0, 1.0}, 1.0, 1.0, 0.0);
+  visit(count);
+  std::vector<double> p = count.Probabilities();
+  EXPECT_NEAR(p[0], 2.0 / 3.0, 1e-12);  // BeyondMimic's counts: the often-drawn clip gets more
+  EXPECT_NEAR(p[2], 0.0, 1e-12);
+
+  StartSampler rate({1.0, 1.0, 1.0}, 1.0, 1.0, 0.0, {}, {}, FailureWeight::kRate);
+  visit(rate);
+  // F = 3 failures, V = 11 visits over n = 3 bins: h = (f + 1) / (v + 11/3), and the unvisited
+  // bin sits at the mean rate F / V.
+  const double h0 = 3.0 / (10.0 + 11.0 / 3.0), h1 = 2.0 / (1.0 + 11.0 / 3.0), h2 = 1.0 / (11.0 / 3.0);
+  p = rate.Probabilities();
+  EXPECT_NEAR(p[0], h0 / (h0 + h1 + h2), 1e-12);
+  EXPECT_NEAR(p[1], h1 / (h0 + h1 + h2), 1e-12);
+  EXPECT_NEAR(p[2], h2 / (h0 + h1 + h2), 1e-12);
+  EXPECT_GT(p[1], p[0]);
+  EXPECT_NEAR(h2, 3.0 / 11.0, 1e-12);
+
+  // The rate's levels travel with a saved state, and a count state does not fit a rate sampler.
+  StartSampler restored({1.0, 1.0, 1.0}, 1.0, 1.0, 0.0, {}, {}, FailureWeight::kRate);
+  restored.set_levels(rate.levels());
+  EXPECT_EQ(restored.Probabilities(), rate.Probabilities());
+  EXPECT_THROW(restored.set_levels(count.levels()), std::invalid_argument);
+  // Without a failure yet the rate rule is the uniform floor, as the count rule is.
+  StartSampler fresh({1.0, 1.0}, 1.0, 0.5, 0.1, {}, {}, FailureWeight::kRate);
+  fresh.RecordVisit(0, 0.2);
+  fresh.EndStep();
+  for (double x : fresh.Probabilities()) EXPECT_DOUBLE_EQ(x, 0.5);
 }
 
 TEST(TrackingTerms, ReanchoringMovesTheReferenceOntoTheRobotAnchor) {
@@ -473,24 +515,32 @@ TEST(TrackingEnv, ASavedStateContinuesBitIdenticallyInAFreshEnvironment) {
   o.threads = 2;
   o.seed = 11;
   const std::vector<ReferenceClip> clips = {StandingClip(2.0), WaveClip(2.0)};
-  TrackingEnv a(QuietConfig(), ProjectG1(), clips, o);
-  TrackingStep step_a;
-  a.Reset(&step_a);
-  for (int k = 0; k < 40; ++k) a.Step(Actions(3, k), &step_a);
-  const std::string saved = a.SaveState();
-  TrackingStep step_b = step_a;
-  for (int k = 40; k < 100; ++k) a.Step(Actions(3, k), &step_a);
+  TrackingEnvConfig rate = QuietConfig();
+  rate.sampling_failure_weight = "rate";
+  std::string saved_count;
+  for (const TrackingEnvConfig& config : {QuietConfig(), rate}) {
+    TrackingEnv a(config, ProjectG1(), clips, o);
+    TrackingStep step_a;
+    a.Reset(&step_a);
+    for (int k = 0; k < 40; ++k) a.Step(Actions(3, k), &step_a);
+    const std::string saved = a.SaveState();
+    TrackingStep step_b = step_a;
+    for (int k = 40; k < 100; ++k) a.Step(Actions(3, k), &step_a);
 
-  TrackingEnv b(QuietConfig(), ProjectG1(), clips, o);
-  b.RestoreState(saved);
-  for (int k = 40; k < 100; ++k) b.Step(Actions(3, k), &step_b);
-  EXPECT_EQ(step_a.policy_observation, step_b.policy_observation);
-  EXPECT_EQ(step_a.reward, step_b.reward);
-  EXPECT_THROW(b.RestoreState(saved.substr(0, saved.size() / 2)), InputError);
-  TrackingEnvOptions other = o;
-  other.num_envs = 2;
-  TrackingEnv c(QuietConfig(), ProjectG1(), clips, other);
-  EXPECT_THROW(c.RestoreState(saved), InputError);
+    TrackingEnv b(config, ProjectG1(), clips, o);
+    b.RestoreState(saved);
+    for (int k = 40; k < 100; ++k) b.Step(Actions(3, k), &step_b);
+    EXPECT_EQ(step_a.policy_observation, step_b.policy_observation);
+    EXPECT_EQ(step_a.reward, step_b.reward);
+    EXPECT_EQ(a.sampler().Probabilities(), b.sampler().Probabilities());
+    EXPECT_THROW(b.RestoreState(saved.substr(0, saved.size() / 2)), InputError);
+    TrackingEnvOptions other = o;
+    other.num_envs = 2;
+    TrackingEnv c(config, ProjectG1(), clips, other);
+    EXPECT_THROW(c.RestoreState(saved), InputError);
+    if (config.sampling_failure_weight == "count") saved_count = saved;
+    else EXPECT_THROW(b.RestoreState(saved_count), InputError);  // a count-weighted run's state
+  }
 }
 
 TEST(TrackingEnv, WithoutAutoResetAFinishedWorldStopsAndAClipEndIsATruncation) {
