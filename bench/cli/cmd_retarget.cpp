@@ -1,5 +1,5 @@
-// rfb retarget IN_DATASET --out DIR [--model FILE] [--ids a,b,... | --ids-file FILE] [--clips N] [--velocity-limit]
-//     [--fps 50] [--report] [--overwrite]
+// rfb retarget IN_DATASET --out DIR [--model FILE] [--ids a,b,... | --ids-file FILE] [--clips N]
+//     [--velocity-limit | --joint-speed-limits FILE] [--fps 50] [--report] [--overwrite]
 //   every clip of a HumanML3D-layout dataset -> a G1 reference motion (methods/retarget):
 //     DIR/retarget.json          the settings (a rerun with other settings is refused)
 //     DIR/motions/<id>.npz       the reference (reference_file.h: mjlab/BeyondMimic fields)
@@ -22,9 +22,11 @@
 #include "bench/cli/commands.h"
 #include "methods/motion/dataset.h"
 #include "methods/motion/features.h"
+#include "methods/retarget/joint_speed_limits.h"
 #include "methods/retarget/quality.h"
 #include "methods/retarget/reference_file.h"
 #include "methods/retarget/retarget.h"
+#include "sim/model/load_model.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/project_file.h"
@@ -38,7 +40,7 @@ using nlohmann::json;
 constexpr const char* kDefaultModel = "data/robots/g1/g1_29dof.xml";
 
 struct RetargetArgs {
-  std::string input, output, model = kDefaultModel, ids, ids_file;
+  std::string input, output, model = kDefaultModel, ids, ids_file, joint_speed_limits;
   int clips = 0;
   double fps = 50.0;
   bool velocity_limit = false, report = false, overwrite = false;
@@ -242,7 +244,9 @@ void RunRetarget(const RetargetArgs& args) {
   // The default model is the project's G1, found from the working directory or the binary.
   options.model_path = args.model == kDefaultModel ? FindProjectFile(args.model) : args.model;
   options.output_fps = args.fps;
-  options.velocity_limit = args.velocity_limit;
+  options.velocity_limit = args.velocity_limit || !args.joint_speed_limits.empty();
+  if (!args.joint_speed_limits.empty())
+    options.joint_speed_limits = retarget::LoadJointSpeedLimits(args.joint_speed_limits, sim::LoadRobotModel(options.model_path));
   const retarget::Retargeter retargeter(options);
 
   motion::LoadOptions list_options;
@@ -262,14 +266,19 @@ void RunRetarget(const RetargetArgs& args) {
   if (ids.empty()) ThrowInputError(args.input, 0, "no clips to retarget");
 
   const fs::path out(args.output);
-  const json settings = {{"model", fs::absolute(options.model_path).lexically_normal().string()},
-                         {"input", fs::absolute(args.input).lexically_normal().string()},
-                         {"output_fps", args.fps},
-                         {"velocity_limit", args.velocity_limit},
-                         {"max_joint_speed_rad_s", options.max_joint_speed},
-                         {"max_iterations", options.max_iterations},
-                         {"convergence_tolerance", options.convergence_tolerance},
-                         {"quality_version", kQualityVersion}};
+  json settings = {{"model", fs::absolute(options.model_path).lexically_normal().string()},
+                   {"input", fs::absolute(args.input).lexically_normal().string()},
+                   {"output_fps", args.fps},
+                   {"velocity_limit", options.velocity_limit},
+                   {"max_joint_speed_rad_s", options.max_joint_speed},
+                   {"max_iterations", options.max_iterations},
+                   {"convergence_tolerance", options.convergence_tolerance},
+                   {"quality_version", kQualityVersion}};
+  // Only with per-joint limits, so that the settings of folders made without them still match.
+  if (!options.joint_speed_limits.empty()) {
+    settings.erase("max_joint_speed_rad_s");
+    settings["joint_speed_limits_rad_s"] = options.joint_speed_limits;
+  }
   const fs::path settings_path = out / "retarget.json";
   if (fs::exists(settings_path) && !args.overwrite) {
     const json previous = json::parse(ReadFileToString(settings_path.string()), nullptr, false);
@@ -362,7 +371,10 @@ void AddRetargetCommands(CLI::App& app) {
   cmd->add_option("--ids-file", args->ids_file, "a file of clip ids, one per line (e.g. rfb motion policy-split's policy_train.txt)");
   cmd->add_option("--clips", args->clips, "at most this many clips (0 = all)")->capture_default_str();
   cmd->add_option("--fps", args->fps, "output frame rate")->capture_default_str();
-  cmd->add_flag("--velocity-limit", args->velocity_limit, "limit joint speeds to 3 pi rad/s");
+  cmd->add_flag("--velocity-limit", args->velocity_limit, "limit joint speeds to 3 pi rad/s (GMR's option)");
+  cmd->add_option("--joint-speed-limits", args->joint_speed_limits,
+                  "limit each joint's speed to its own limit from this TOML file (e.g. data/robots/g1/joint_speed_limits.toml, "
+                  "the G1's motor limits)");
   cmd->add_flag("--report", args->report, "write report.json and report.md (per clip and pooled quality)");
   cmd->add_flag("--overwrite", args->overwrite, "discard earlier results in --out");
   cmd->callback([args] { RunRetarget(*args); });

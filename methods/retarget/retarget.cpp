@@ -177,6 +177,7 @@ struct Retargeter::Impl {
   std::vector<int> hinge_qpos;       // qpos address of every hinge (29), qpos order
   std::vector<int> hinge_dof;
   sim::VecX lower, upper;            // joint ranges of the hinges
+  sim::VecX max_speed;               // speed limit of the hinges (rad/s), with velocity_limit
   std::vector<std::string> joint_names, body_names;
   double robot_pelvis_height = 0.0;  // pelvis above the soles, straight legs (zero pose)
   double robot_flat_pitch = 0.0;     // pitch of ankle roll -> toe site when the sole is flat
@@ -482,6 +483,20 @@ Retargeter::Retargeter(const RetargetOptions& options) : impl_(std::make_unique<
     r.upper(h) = joint.limited ? joint.range[1] : 1e9;
     ++h;
   }
+  r.max_speed = sim::VecX::Constant(nh, options.max_joint_speed);
+  if (!options.joint_speed_limits.empty()) {
+    for (const auto& [name, speed] : options.joint_speed_limits) {
+      if (std::find(r.joint_names.begin(), r.joint_names.end(), name) == r.joint_names.end())
+        ThrowInputError("joint_speed_limits", 0, "'" + name + "' is not a hinge joint of " + options.model_path);
+      if (!(speed > 0.0)) ThrowInputError("joint_speed_limits", 0, "the limit of '" + name + "' is not > 0 rad/s");
+    }
+    for (int k = 0; k < nh; ++k) {
+      const auto it = options.joint_speed_limits.find(r.joint_names[k]);
+      if (it == options.joint_speed_limits.end())
+        ThrowInputError("joint_speed_limits", 0, "no limit for joint '" + r.joint_names[k] + "' (every hinge needs one)");
+      r.max_speed(k) = it->second;
+    }
+  }
   for (std::size_t b = 1; b < r.model.bodies.size(); ++b) r.body_names.push_back(r.model.bodies[b].name);
 
   r.keypoints = DefaultKeypoints();
@@ -609,7 +624,7 @@ ReferenceMotion Retargeter::Retarget(const motion::JointPositions& joints, const
   const Quat root_start(rotations[0][0]);
   q.segment<4>(3) << root_start.w(), root_start.x(), root_start.y(), root_start.z();
   const int nh = static_cast<int>(r.hinge_qpos.size());
-  const double max_step = o.max_joint_speed / o.output_fps;
+  const sim::VecX max_step = r.max_speed / o.output_fps;
   const int toe_keypoint[2] = {5, 6};
   const int foot_frame[2] = {static_cast<int>(FrameKind::kLeftFoot), static_cast<int>(FrameKind::kRightFoot)};
   int toe_start[2] = {-1, -1}, foot_start[2] = {-1, -1};
@@ -636,8 +651,8 @@ ReferenceMotion Retargeter::Retarget(const motion::JointPositions& joints, const
     sim::VecX previous = q;
     if (o.velocity_limit && t > 0)
       for (int h = 0; h < nh; ++h) {
-        solver.lower(h) = std::max(r.lower(h), previous(r.hinge_qpos[h]) - max_step);
-        solver.upper(h) = std::min(r.upper(h), previous(r.hinge_qpos[h]) + max_step);
+        solver.lower(h) = std::max(r.lower(h), previous(r.hinge_qpos[h]) - max_step(h));
+        solver.upper(h) = std::min(r.upper(h), previous(r.hinge_qpos[h]) + max_step(h));
       }
     const int iterations = t == 0 ? std::max(o.first_frame_iterations, o.max_iterations) : o.max_iterations;
     FrameDiagnostics& diag = out.frames[t];

@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -90,6 +91,10 @@ struct RetargetOptions {
   double damping = 1e-2;                // Levenberg damping on the weighted normal equations
   bool velocity_limit = false;          // limit every joint's speed to max_joint_speed
   double max_joint_speed = 3.0 * 3.14159265358979323846;  // rad/s (GMR: 3 pi)
+  // Per-joint speed limits (rad/s, by hinge name, every hinge of the model), e.g. the robot's
+  // motor limits (data/robots/g1/joint_speed_limits.toml); with velocity_limit they replace
+  // max_joint_speed. An InputError names a hinge without a limit or a name that is no hinge.
+  std::map<std::string, double> joint_speed_limits;
   // Foot contact labels of the output: a foot touches when one of its sole points is at most
   // this high and moves at most this fast.
   double contact_height_m = 0.02;

@@ -2,7 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <string>
 #include <vector>
+
+#include "methods/retarget/joint_speed_limits.h"
+#include "sim/util/error.h"
 
 #include "tests/retarget/retarget_test_support.h"
 
@@ -150,6 +156,50 @@ TEST(RetargetCorpus, VelocityLimitBoundsEveryJointSpeed) {
   }
   EXPECT_GT(unlimited_peak, 3.0 * M_PI);  // the limit has something to do
   EXPECT_LE(limited_peak, 3.0 * M_PI + 1e-9);
+}
+
+TEST(RetargetCorpus, PerJointSpeedLimitsBoundEachJointToItsOwnLimit) {
+  const Retargeter free(G1Options());
+  const std::map<std::string, double> g1 =
+      LoadJointSpeedLimits(rfb::test::SourcePath("data/robots/g1/joint_speed_limits.toml"), free.model());
+  ASSERT_EQ(g1.size(), 29u);  // every hinge
+  EXPECT_EQ(g1.at("left_knee_joint"), 20.0);
+  EXPECT_EQ(g1.at("right_wrist_yaw_joint"), 22.0);
+  // Limits tight enough to bind on a clip with fast arm motion: 3 rad/s, the left shoulder 1.
+  RetargetOptions options = G1Options();
+  options.velocity_limit = true;
+  for (const auto& [name, speed] : g1) options.joint_speed_limits[name] = name == "left_shoulder_pitch_joint" ? 1.0 : 3.0;
+  const motion::CorpusClip clip = motion::GenerateCorpusClip(0, 4);
+  const ReferenceMotion limited = Retargeter(options).Retarget(clip.joints, clip.id);
+  const ReferenceMotion unlimited = free.Retarget(clip.joints, clip.id);
+  double others_peak = 0.0;
+  for (size_t j = 0; j < limited.joint_names.size(); ++j) {
+    const double limit = options.joint_speed_limits.at(limited.joint_names[j]);
+    const double peak = limited.joint_vel.col(j).cwiseAbs().maxCoeff();
+    EXPECT_LE(peak, limit + 1e-9) << limited.joint_names[j];
+    if (limit == 3.0) others_peak = std::max(others_peak, peak);
+  }
+  EXPECT_GT(unlimited.joint_vel.cwiseAbs().maxCoeff(), 3.0);  // the limits have something to do
+  EXPECT_GT(others_peak, 1.0 + 1e-6);                          // each joint has its own limit, not the smallest
+  options.joint_speed_limits.erase("left_knee_joint");
+  EXPECT_THROW(Retargeter{options}, InputError);
+
+  const std::string bad = rfb::test::TempDir() + "/speed_limits.toml";
+  auto expect_error = [&](const std::string& text, const std::string& message) {
+    std::ofstream(bad) << text;
+    try {
+      LoadJointSpeedLimits(bad, free.model());
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  };
+  std::string all;
+  for (const auto& [name, speed] : g1) all += name + " = 30.0\n";
+  expect_error("[joint_speed_limits]\n" + all + "left_toe_joint = 30.0\n", "speed_limits.toml:31: key 'joint_speed_limits.left_toe_joint': not a hinge joint");
+  expect_error("[joint_speed_limits]\nleft_knee_joint = -1\n", "speed_limits.toml:2: key 'joint_speed_limits.left_knee_joint': expected a number > 0");
+  expect_error("[joint_speed_limits]\nleft_knee_joint = 20\n", "no limit for joint 'left_ankle_pitch_joint'");
+  expect_error("[limits]\n", "expected a [joint_speed_limits] table");
 }
 
 TEST(RetargetCorpus, NonConvergedFramesAreFlaggedNotHidden) {
