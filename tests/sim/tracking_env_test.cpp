@@ -538,8 +538,17 @@ TEST(TrackingEnv, ASavedStateContinuesBitIdenticallyInAFreshEnvironment) {
     other.num_envs = 2;
     TrackingEnv c(config, ProjectG1(), clips, other);
     EXPECT_THROW(c.RestoreState(saved), InputError);
-    if (config.sampling_failure_weight == "count") saved_count = saved;
-    else EXPECT_THROW(b.RestoreState(saved_count), InputError);  // a count-weighted run's state
+    if (config.sampling_failure_weight == "count") {
+      saved_count = saved;
+      EXPECT_TRUE(a.sampler().levels().visit_level.empty());
+    } else {
+      EXPECT_THROW(b.RestoreState(saved_count), InputError);  // a count-weighted run's state
+      // Every world's every step is a visit: with alpha 0.001 the visit levels sum to
+      // 3 (1 - 0.999^100) after 100 steps of 3 worlds.
+      double visits = 0.0;
+      for (double v : a.sampler().levels().visit_level) visits += v;
+      EXPECT_NEAR(visits, 3.0 * (1.0 - std::pow(0.999, 100)), 1e-9);
+    }
   }
 }
 
